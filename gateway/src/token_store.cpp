@@ -1,0 +1,143 @@
+#include "cdpr/gateway/token_store.hpp"
+
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace cdpr::gateway {
+namespace {
+
+bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r'; }
+
+std::vector<std::string_view> split_fields(std::string_view line) {
+  std::vector<std::string_view> fields;
+  std::size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && is_space(line[i])) {
+      ++i;
+    }
+    const std::size_t begin = i;
+    while (i < line.size() && !is_space(line[i])) {
+      ++i;
+    }
+    if (i > begin) {
+      fields.push_back(line.substr(begin, i - begin));
+    }
+  }
+  return fields;
+}
+
+bool valid_name(std::string_view name) {
+  if (name.empty() || name.size() > TokenStore::max_name_length) {
+    return false;
+  }
+  for (const char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' ||
+                    c == '_' || c == '@' || c == '-';
+    if (!ok) {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool valid_token_characters(std::string_view token) {
+  for (const char c : token) {
+    if (c <= ' ' || c > '~' || c == ';') {
+      return false;
+    }
+  }
+  return true;
+}
+
+// Compares in time that depends only on the lengths, never on where the first difference is.
+bool constant_time_equal(std::string_view a, std::string_view b) {
+  unsigned char difference = a.size() == b.size() ? 0 : 1;
+  const std::size_t n = a.size() < b.size() ? a.size() : b.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    difference |= static_cast<unsigned char>(a[i] ^ b[i]);
+  }
+  return difference == 0;
+}
+
+} // namespace
+
+TokenStore TokenStore::parse(std::string_view text, std::string_view source) {
+  TokenStore store;
+  std::size_t line_number = 0;
+  std::size_t begin = 0;
+  while (begin <= text.size()) {
+    std::size_t end = text.find_first_of("\n;", begin);
+    if (end == std::string_view::npos) {
+      end = text.size();
+    }
+    ++line_number;
+    const std::string_view line = text.substr(begin, end - begin);
+    begin = end + 1;
+
+    const auto fields = split_fields(line);
+    if (fields.empty() || fields.front().starts_with('#')) {
+      continue;
+    }
+    const std::string where = std::string(source) + ": entry " + std::to_string(line_number);
+    if (fields.size() != 3) {
+      throw std::invalid_argument(where + ": expected 'role name token', got " + std::to_string(fields.size()) +
+                                  " fields");
+    }
+    const auto role = parse_role(fields[0]);
+    if (!role) {
+      throw std::invalid_argument(where + ": role = '" + std::string(fields[0]) +
+                                  "', expected viewer, operator or maintainer");
+    }
+    if (!valid_name(fields[1])) {
+      throw std::invalid_argument(where + ": name = '" + std::string(fields[1]) +
+                                  "', expected 1 to 64 characters of [A-Za-z0-9._@-]");
+    }
+    if (fields[2].size() < min_token_length || !valid_token_characters(fields[2])) {
+      // Never echo the token itself.
+      throw std::invalid_argument(where + ": token of '" + std::string(fields[1]) + "' has " +
+                                  std::to_string(fields[2].size()) +
+                                  " characters, expected at least 16 printable ASCII characters other than space and ';'");
+    }
+    store.add(Entry{*role, std::string(fields[1]), std::string(fields[2])}, where);
+  }
+  return store;
+}
+
+TokenStore TokenStore::load_file(const std::filesystem::path& path) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) {
+    throw std::runtime_error("token file " + path.string() + ": cannot be opened");
+  }
+  std::ostringstream content;
+  content << file.rdbuf();
+  return parse(content.str(), "token file " + path.string());
+}
+
+void TokenStore::merge(const TokenStore& other) {
+  for (const auto& entry : other.entries_) {
+    add(entry, "merging tokens of '" + entry.name + "'");
+  }
+}
+
+void TokenStore::add(Entry entry, std::string_view where) {
+  for (const auto& existing : entries_) {
+    if (existing.token == entry.token) {
+      throw std::invalid_argument(std::string(where) + ": the token of '" + entry.name +
+                                  "' is already used by '" + existing.name + "'");
+    }
+  }
+  entries_.push_back(std::move(entry));
+}
+
+std::optional<Identity> TokenStore::authenticate(std::string_view token) const {
+  std::optional<Identity> found;
+  for (const auto& entry : entries_) {
+    if (constant_time_equal(entry.token, token) && !found) {
+      found = Identity{entry.role, entry.name, true};
+    }
+  }
+  return found;
+}
+
+} // namespace cdpr::gateway

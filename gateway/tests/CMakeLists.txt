@@ -1,0 +1,48 @@
+# Gateway tests (ctest label "gateway"):
+#   gateway_unit_tests    pure pieces: tokens, rate limiter, lease, protocol codec, handshake policy,
+#                         static file resolution, command routing, golden messages
+#   gateway_server_tests  the real GatewayServer on an ephemeral loopback port, Beast clients
+#   gateway_node_client   @foxglove/ws-protocol FoxgloveClient against cdpr-gateway-test-server
+#                         (needs `npm ci --prefix gateway/tests/node` once; skipped without it)
+include(GoogleTest)
+
+# Test fixtures: example messages, the synthetic cell source, the Beast test client.
+add_library(cdpr_gateway_test_support STATIC
+  support/example_cell_messages.cpp support/synthetic_cell_source.cpp support/foxglove_test_client.cpp)
+target_include_directories(cdpr_gateway_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(cdpr_gateway_test_support PUBLIC cdpr::gateway Boost::headers nlohmann_json::nlohmann_json)
+cdpr_target_warnings(cdpr_gateway_test_support)
+
+# The cdpr-gateway command line with the synthetic source (for the Node client test).
+cdpr_executable(cdpr-gateway-test-server SOURCES support/test_server_main.cpp DEPS cdpr_gateway_test_support)
+
+# Writes the golden messages of tests/data/hmi: cdpr-gateway-golden-generator <output dir>.
+cdpr_executable(cdpr-gateway-golden-generator SOURCES golden/generate_golden_messages.cpp golden/golden_catalog.cpp
+                DEPS cdpr_gateway_test_support)
+target_include_directories(cdpr-gateway-golden-generator PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/golden)
+
+set(golden_dir ${PROJECT_SOURCE_DIR}/tests/data/hmi)
+
+file(GLOB unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
+add_executable(gateway_unit_tests ${unit_sources} golden/golden_catalog.cpp)
+target_include_directories(gateway_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/golden)
+target_link_libraries(gateway_unit_tests PRIVATE cdpr_gateway_test_support GTest::gtest_main)
+target_compile_definitions(gateway_unit_tests PRIVATE CDPR_GOLDEN_DIR="${golden_dir}")
+cdpr_target_warnings(gateway_unit_tests)
+gtest_discover_tests(gateway_unit_tests TEST_PREFIX "gateway_unit." PROPERTIES LABELS gateway TIMEOUT 60 DISCOVERY_TIMEOUT 60)
+
+file(GLOB server_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/server/*_test.cpp)
+add_executable(gateway_server_tests ${server_sources})
+target_link_libraries(gateway_server_tests PRIVATE cdpr_gateway_test_support GTest::gtest_main)
+cdpr_target_warnings(gateway_server_tests)
+gtest_discover_tests(gateway_server_tests TEST_PREFIX "gateway_server." PROPERTIES LABELS gateway TIMEOUT 60 DISCOVERY_TIMEOUT 60)
+
+# Node: the Foxglove reference client subscribing to every channel and decoding it with protobufjs.
+find_program(CDPR_NODE_EXECUTABLE node)
+if(CDPR_NODE_EXECUTABLE)
+  add_test(NAME gateway_node_client
+           COMMAND ${CDPR_NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/node/run_tests.mjs)
+  set_tests_properties(gateway_node_client PROPERTIES
+    LABELS gateway TIMEOUT 90 SKIP_RETURN_CODE 77
+    ENVIRONMENT "CDPR_GATEWAY_TEST_SERVER=$<TARGET_FILE:cdpr-gateway-test-server>;CDPR_GOLDEN_DIR=${golden_dir}")
+endif()

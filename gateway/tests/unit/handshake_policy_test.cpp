@@ -1,0 +1,50 @@
+#include "cdpr/gateway/handshake_policy.hpp"
+
+#include <gtest/gtest.h>
+
+namespace cdpr::gateway {
+namespace {
+
+const TokenStore tokens = TokenStore::parse("operator olga olga-token-0123456789\n", "test");
+
+TEST(HandshakePolicy, TokenFromQueryOrBearer) {
+  auto decision = decide_upgrade({"/?token=olga-token-0123456789", "", "foxglove.websocket.v1"}, tokens, false);
+  ASSERT_TRUE(std::holds_alternative<UpgradeAccepted>(decision));
+  EXPECT_EQ(std::get<UpgradeAccepted>(decision).identity.name, "olga");
+  decision = decide_upgrade({"/", "Bearer olga-token-0123456789", "foxglove.sdk.v1"}, tokens, false);
+  ASSERT_TRUE(std::holds_alternative<UpgradeAccepted>(decision));
+  EXPECT_EQ(std::get<UpgradeAccepted>(decision).subprotocol, "foxglove.sdk.v1");
+}
+
+TEST(HandshakePolicy, RefusalsCarryTheHttpStatus) {
+  const auto status = [](const UpgradeDecision& decision) {
+    return std::holds_alternative<UpgradeRefused>(decision) ? std::get<UpgradeRefused>(decision).http_status : 101U;
+  };
+  EXPECT_EQ(status(decide_upgrade({"/?token=olga-token-0123456789", "", "json"}, tokens, false)), 400U);
+  EXPECT_EQ(status(decide_upgrade({"/?token=wrong", "", "foxglove.websocket.v1"}, tokens, false)), 401U);
+  EXPECT_EQ(status(decide_upgrade({"/", "", "foxglove.websocket.v1"}, tokens, false)), 401U);
+  EXPECT_EQ(status(decide_upgrade({"/", "Basic abc", "foxglove.websocket.v1"}, tokens, true)), 401U);
+  EXPECT_EQ(status(decide_upgrade({"/?token=other", "Bearer olga-token-0123456789", "foxglove.websocket.v1"},
+                                  tokens, false)),
+            401U);
+  // A wrong token stays wrong even when anonymous viewers are allowed.
+  EXPECT_EQ(status(decide_upgrade({"/?token=wrong", "", "foxglove.websocket.v1"}, tokens, true)), 401U);
+}
+
+TEST(HandshakePolicy, AnonymousViewerWhenAllowed) {
+  const auto decision = decide_upgrade({"/", "", "foxglove.websocket.v1"}, tokens, true);
+  ASSERT_TRUE(std::holds_alternative<UpgradeAccepted>(decision));
+  const auto& identity = std::get<UpgradeAccepted>(decision).identity;
+  EXPECT_EQ(identity.role, Role::viewer);
+  EXPECT_FALSE(identity.authenticated);
+}
+
+TEST(HandshakePolicy, QueryParameterIsPercentDecoded) {
+  EXPECT_EQ(query_parameter("/?a=1&token=a%2Bb%3D&c", "token"), "a+b=");
+  EXPECT_EQ(query_parameter("/?tokenx=1", "token"), std::nullopt);
+  EXPECT_EQ(query_parameter("/?token=%zz", "token"), std::nullopt);
+  EXPECT_EQ(query_parameter("/path", "token"), std::nullopt);
+}
+
+} // namespace
+} // namespace cdpr::gateway

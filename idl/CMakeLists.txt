@@ -1,0 +1,2 @@
+add_subdirectory(proto)
+cdpr_add_subdirectory_if_present(dds)

@@ -1,0 +1,5 @@
+add_subdirectory(core)
+add_subdirectory(runtime)
+foreach(service sim control trajectory estimation safety tools)
+  cdpr_add_subdirectory_if_present(${service})
+endforeach()

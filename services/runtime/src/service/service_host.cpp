@@ -1,0 +1,183 @@
+#include "cdpr/runtime/service/service_host.hpp"
+
+#include <unistd.h>
+
+#include <spdlog/spdlog.h>
+
+#include <stdexcept>
+#include <utility>
+
+#include "cdpr/runtime/service/monotonic_clock.hpp"
+
+#ifndef CDPR_VERSION
+#define CDPR_VERSION "unknown"
+#endif
+
+namespace cdpr::runtime {
+namespace {
+
+constexpr std::chrono::milliseconds kFinalStatusDelivery{500};
+
+cdpr_LifecycleState to_dds(LifecycleState state) noexcept {
+  switch (state) {
+    case LifecycleState::configuring: return cdpr_LIFECYCLE_CONFIGURING;
+    case LifecycleState::ready: return cdpr_LIFECYCLE_READY;
+    case LifecycleState::active: return cdpr_LIFECYCLE_ACTIVE;
+    case LifecycleState::stopping: return cdpr_LIFECYCLE_STOPPING;
+    case LifecycleState::finished: return cdpr_LIFECYCLE_FINISHED;
+    case LifecycleState::fault: return cdpr_LIFECYCLE_FAULT;
+  }
+  return cdpr_LIFECYCLE_FAULT;
+}
+
+dds::DomainConfig domain_of(const ServiceHostSettings& settings) {
+  if (settings.domain) return *settings.domain;
+  return dds::resolve_domain_config(settings.options.domain_id);
+}
+
+ServiceHostSettings validated(ServiceHostSettings settings) {
+  if (settings.name.empty()) throw std::invalid_argument("ServiceHost: name is empty");
+  if (settings.version.empty()) settings.version = CDPR_VERSION;
+  (void)dds::cycles_to_duration(1, settings.rate_hz);  // throws for a bad rate
+  if (settings.status_period <= std::chrono::nanoseconds::zero()) {
+    throw std::invalid_argument("ServiceHost: status_period must be > 0");
+  }
+  return settings;
+}
+
+}  // namespace
+
+ServiceHost::ServiceHost(ServiceHostSettings settings)
+    : settings_(validated(std::move(settings))),
+      partition_(resolve_partition(settings_.options, settings_.cell_name)),
+      start_ns_(monotonic_now_ns()),
+      participant_(domain_of(settings_), settings_.name),
+      publisher_(participant_, partition_),
+      subscriber_(participant_, partition_),
+      stop_guard_(participant_),
+      status_writer_(publisher_, dds::qos_for(dds::TopicKind::service_status, settings_.rate_hz)) {
+  spdlog::info("{} {} starting: pid {}, DDS domain {}, partition \"{}\", {} Hz", settings_.name, settings_.version,
+               ::getpid(), participant_.domain_id(), partition_, settings_.rate_hz);
+  status_thread_ = std::thread([this] { status_loop(); });
+  if (settings_.handle_signals) {
+    signals_ = std::make_unique<SignalHandler>([this](int signal_number) {
+      spdlog::info("{}: signal {} received, stopping", settings_.name, signal_number);
+      request_stop();
+    });
+  }
+}
+
+ServiceHost::~ServiceHost() {
+  try {
+    (void)finish();
+  } catch (const std::exception& error) {
+    spdlog::error("{}: finishing failed: {}", settings_.name, error.what());
+  }
+}
+
+void ServiceHost::set_state(LifecycleState next, std::string message) {
+  {
+    const std::lock_guard lock(mutex_);
+    const LifecycleState current = state_.load();
+    if (stop_requested_.load() && (next == LifecycleState::ready || next == LifecycleState::active)) {
+      return;  // a stop request wins over a concurrent READY/ACTIVE
+    }
+    if (!is_allowed_transition(current, next)) {
+      throw std::logic_error("service " + settings_.name + ": lifecycle transition " + std::string(to_string(current)) +
+                             " -> " + std::string(to_string(next)) + " is not allowed");
+    }
+    if (current == next && message.empty()) return;
+    state_.store(next);
+    if (next == LifecycleState::fault) was_fault_.store(true);
+    if (!message.empty() || next != LifecycleState::stopping) message_ = std::move(message);
+    publish_now_ = true;
+    if (next == LifecycleState::fault) {
+      spdlog::error("{}: {} -> {}: {}", settings_.name, to_string(current), to_string(next), message_);
+    } else {
+      spdlog::info("{}: {} -> {}", settings_.name, to_string(current), to_string(next));
+    }
+  }
+  wake_.notify_all();
+}
+
+void ServiceHost::request_stop() noexcept {
+  stop_requested_.store(true);
+  stop_guard_.trigger();
+  try {
+    const LifecycleState current = state_.load();
+    if (current != LifecycleState::finished && current != LifecycleState::stopping) {
+      set_state(LifecycleState::stopping);
+    }
+  } catch (const std::exception& error) {
+    spdlog::error("{}: {}", settings_.name, error.what());
+  }
+  wake_.notify_all();
+}
+
+bool ServiceHost::wait_for_stop(std::chrono::nanoseconds timeout) const {
+  std::unique_lock lock(mutex_);
+  return wake_.wait_for(lock, timeout, [this] { return stop_requested_.load(); });
+}
+
+void ServiceHost::publish_status() {
+  std::string message;
+  {
+    const std::lock_guard lock(mutex_);
+    message = message_;
+  }
+  const CycleStatisticsSnapshot stats = statistics_.snapshot();
+  cdpr_ServiceStatus status{};
+  // dds_write only reads the strings: pointing at our std::strings is safe for the call.
+  status.name = const_cast<char*>(settings_.name.c_str());
+  status.state = to_dds(state_.load());
+  status.message = const_cast<char*>(message.c_str());
+  status.version = const_cast<char*>(settings_.version.c_str());
+  status.pid = static_cast<int32_t>(::getpid());
+  status.uptime_ns = monotonic_now_ns() - start_ns_;
+  status.last_cycle = last_cycle_.load(std::memory_order_relaxed);
+  status.cycles = stats.cycles;
+  status.missed_deadlines = stats.missed_deadlines;
+  status.compute_p50_ns = stats.p50_ns;
+  status.compute_p99_ns = stats.p99_ns;
+  status.compute_max_ns = stats.max_ns;
+  if (status_writer_.write(status) != dds::WriteResult::ok) {
+    spdlog::warn("{}: writing ServiceStatus failed", settings_.name);
+  }
+}
+
+void ServiceHost::status_loop() {
+  std::unique_lock lock(mutex_);
+  while (!stop_thread_) {
+    publish_now_ = false;
+    lock.unlock();
+    publish_status();
+    lock.lock();
+    wake_.wait_for(lock, settings_.status_period, [this] { return stop_thread_ || publish_now_; });
+  }
+}
+
+int ServiceHost::finish() {
+  {
+    const std::lock_guard lock(mutex_);
+    if (finished_) return was_fault_.load() ? 1 : 0;
+  }
+  stop_requested_.store(true);
+  stop_guard_.trigger();
+  if (state_.load() != LifecycleState::stopping) set_state(LifecycleState::stopping);
+  set_state(LifecycleState::finished);
+  {
+    const std::lock_guard lock(mutex_);
+    stop_thread_ = true;
+    finished_ = true;
+  }
+  wake_.notify_all();
+  if (status_thread_.joinable()) status_thread_.join();
+  publish_status();  // the final FINISHED, whatever the thread managed to send
+  if (!status_writer_.wait_for_acknowledgments(kFinalStatusDelivery)) {
+    spdlog::debug("{}: final ServiceStatus not acknowledged by every reader", settings_.name);
+  }
+  spdlog::info("{}: finished", settings_.name);
+  return was_fault_.load() ? 1 : 0;
+}
+
+}  // namespace cdpr::runtime
