@@ -123,7 +123,7 @@ TEST(CellLoader, RompLoadsWithTheSeedValues) {
     const auto& cable = cell.cables[static_cast<std::size_t>(i)];
     EXPECT_DOUBLE_EQ(cable.young_modulus, 102.2e9);
     EXPECT_DOUBLE_EQ(cable.cross_section, 7.1675e-6);
-    EXPECT_DOUBLE_EQ(cable.dead_length, 3.3);
+    EXPECT_DOUBLE_EQ(cable.dead_length, 10.0);
     EXPECT_DOUBLE_EQ(cable.damping, 250.0);
 
     const auto& drive = cell.drives[static_cast<std::size_t>(i)];

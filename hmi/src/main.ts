@@ -1,0 +1,223 @@
+// HMI entry point: login, layout, the gateway connection, and the wiring between data and views.
+import "./style.css";
+
+import { AppState } from "./app_state";
+import { GatewayConnection } from "./connection/gateway_connection";
+import { gatewayUrl, tokenFromSearch } from "./connection/url";
+import { gcodePath } from "./model/gcode_path";
+import type {
+  CellGeometry,
+  CellSnapshot,
+  ClientTopicKey,
+  PartEvent,
+  ProgramText,
+  SessionState,
+} from "./model/messages";
+import { SERVER_TOPICS } from "./model/messages";
+import { OnboardCameraView } from "./view/camera_view";
+import { CellScene } from "./view/cell_scene";
+import { h } from "./view/dom";
+import { IoPanel, NoticeLog, PartsTable, SafetyPanel, StatusBar } from "./view/panels";
+import { PlotsPanel } from "./view/plots";
+import { ProgramPanel } from "./view/program_panel";
+import { TeleopPanel } from "./view/teleop_panel";
+
+function start(token: string | null): void {
+  const state = new AppState(token !== null);
+  const root = document.getElementById("app")!;
+  root.replaceChildren();
+
+  const connection = new GatewayConnection({
+    url: () => gatewayUrl(window.location, token),
+    onInfo: (info) => {
+      state.connection = info;
+      if (info.phase !== "connected") {
+        state.session = null;
+        state.emit("session");
+      }
+      state.emit("connection");
+    },
+    onMessage: (topic, message, receiveTimeMs) => {
+      switch (topic) {
+        case SERVER_TOPICS.snapshot:
+          state.snapshot = message as CellSnapshot;
+          state.snapshotTimeMs = receiveTimeMs;
+          state.emit("snapshot");
+          break;
+        case SERVER_TOPICS.geometry:
+          state.geometry = message as CellGeometry;
+          state.emit("geometry");
+          break;
+        case SERVER_TOPICS.program:
+          state.program = message as ProgramText;
+          state.emit("program");
+          break;
+        case SERVER_TOPICS.parts:
+          state.addPart(message as PartEvent);
+          break;
+        case SERVER_TOPICS.session:
+          state.session = message as SessionState;
+          state.emit("session");
+          break;
+        default:
+          break;
+      }
+    },
+    onStatus: (level, text) => {
+      state.addNotice(level, text);
+      if (level === "error") programPanel.showErrorText(text.replace(/^[^:]*refused[^:]*:\s*/i, ""));
+    },
+  });
+
+  const publish = (key: ClientTopicKey, value: object): boolean => {
+    try {
+      return connection.publish(key, value);
+    } catch (error) {
+      state.addNotice("error", `Not sent: ${String(error)}`);
+      return false;
+    }
+  };
+  const command = (key: ClientTopicKey, what: string) => (value: object) => {
+    const sent = publish(key, value);
+    if (!sent) state.addNotice("error", `${what} not sent: not connected, or not allowed for this login`);
+    return sent;
+  };
+
+  // Layout ----------------------------------------------------------------------------------
+  const status = new StatusBar(state);
+  const safety = new SafetyPanel(state, command("safety", "Safety command"));
+  const sceneHost = h("div", { class: "scene-host", testid: "scene" });
+  const cameraHost = h("div", { class: "camera-host", testid: "camera-view" });
+  const teleop = new TeleopPanel(state, (input) => publish("teleop", input));
+  const programPanel = new ProgramPanel(state, command("program", "Program command"));
+  const io = new IoPanel(state, command("magnets", "Magnet command"), command("io", "I/O command"));
+  const plots = new PlotsPanel();
+  const parts = new PartsTable(state);
+  const notices = new NoticeLog(state);
+  const readOnlyNote = h(
+    "div",
+    { class: "read-only-note", testid: "read-only-note", hidden: true },
+    "Read only: you are logged in as a viewer. You can watch the cell and use the emergency stop.",
+  );
+  const legend = h(
+    "div",
+    { class: "legend" },
+    h("span", { class: "key ok" }, "tension in range"),
+    h("span", { class: "key near" }, "near a limit"),
+    h("span", { class: "key limit" }, "at or past a limit"),
+    h("span", { class: "key magnet" }, "magnet on"),
+    h("span", { class: "key path" }, "planned path"),
+    h("span", { class: "key com" }, "centre of mass"),
+  );
+  const resetView = h("button", { type: "button", class: "small-button", testid: "scene-reset-view" }, "Reset view");
+
+  root.append(
+    status.element,
+    h("div", { class: "estop-dock" }, safety.estopButton, safety.feedback),
+    h(
+      "main",
+      { class: "layout" },
+      h("section", { class: "scene-area" }, sceneHost, legend, resetView, readOnlyNote),
+      h(
+        "aside",
+        { class: "side" },
+        safety.element,
+        h("section", { class: "panel camera" }, h("h2", {}, "Onboard camera"), cameraHost),
+        teleop.element,
+        io.element,
+      ),
+      h(
+        "section",
+        { class: "bottom" },
+        programPanel.element,
+        plots.element,
+        h("div", { class: "bottom-column" }, plots.payloadElement, parts.element),
+      ),
+    ),
+    notices.element,
+  );
+
+  const scene = new CellScene(sceneHost);
+  const camera = new OnboardCameraView(cameraHost, scene);
+  scene.onRendered = () => camera.update();
+  resetView.addEventListener("click", () => scene.frameCell());
+
+  // Data to views ---------------------------------------------------------------------------
+  state.on("geometry", () => {
+    if (!state.geometry) return;
+    scene.setGeometry(state.geometry);
+    camera.setGeometry(state.geometry);
+  });
+  state.on("snapshot", () => {
+    const snapshot = state.snapshot;
+    if (!snapshot) return;
+    scene.setSnapshot(snapshot);
+    camera.setSnapshot(snapshot);
+    plots.push(snapshot);
+  });
+  programPanel.onProgramText = (text) => {
+    try {
+      scene.setProgramPath(gcodePath(text));
+    } catch {
+      scene.setProgramPath([]);
+    }
+  };
+
+  // Roles -----------------------------------------------------------------------------------
+  const applyPermissions = () => {
+    const permissions = state.permissions;
+    const connected = state.connection.phase === "connected";
+    const readOnly = state.session !== null && !permissions.operate;
+    document.body.classList.toggle("read-only", readOnly);
+    readOnlyNote.hidden = !readOnly;
+    for (const node of document.querySelectorAll<HTMLElement>("[data-operate]")) {
+      if (node instanceof HTMLButtonElement || node instanceof HTMLInputElement || node instanceof HTMLSelectElement) {
+        node.disabled = !(permissions.operate && connected);
+        node.title = node.disabled ? (connected ? "Needs an operator or maintainer login" : "Not connected") : "";
+      }
+    }
+    const editor = document.querySelector<HTMLTextAreaElement>('[data-testid="program-editor"]');
+    if (editor) editor.readOnly = readOnly;
+    const wanted: ClientTopicKey[] = permissions.operate ? ["teleop", "magnets", "program", "io"] : [];
+    connection.setWantedChannels(wanted);
+  };
+  state.on("session", applyPermissions);
+  state.on("connection", applyPermissions);
+  state.on("geometry", applyPermissions); // I/O buttons are built from the geometry
+  applyPermissions();
+  void io;
+  void teleop;
+
+  connection.start();
+  (window as unknown as { cdprHmi: unknown }).cdprHmi = { state, connection, scene };
+}
+
+function showLogin(): void {
+  const root = document.getElementById("app")!;
+  const input = h("input", { type: "password", testid: "login-token", autocomplete: "current-password", placeholder: "Access token", "aria-label": "Access token" });
+  const connect = h("button", { type: "submit", testid: "login-submit", class: "good" }, "Connect");
+  const anonymous = h("button", { type: "button", testid: "login-anonymous" }, "Watch without a token");
+  const form = h(
+    "form",
+    { class: "login", testid: "login" },
+    h("h1", {}, "CDPR cell"),
+    h("p", {}, "Enter your access token to connect to the cell. Your administrator gives you one; it is not stored by this page."),
+    input,
+    h("div", { class: "toolbar" }, connect, anonymous),
+  );
+  form.addEventListener("submit", (event) => {
+    event.preventDefault();
+    const token = input.value.trim();
+    if (token) start(token);
+  });
+  anonymous.addEventListener("click", () => start(null));
+  root.replaceChildren(form);
+  input.focus();
+}
+
+const initialToken = tokenFromSearch(window.location.search);
+if (initialToken || new URLSearchParams(window.location.search).has("anonymous")) {
+  start(initialToken);
+} else {
+  showLogin();
+}

@@ -1,0 +1,266 @@
+// Plain-object shapes of the decoded hmi.proto messages (idl/proto/hmi.proto, package cdpr.hmi).
+//
+// Decoding (connection/schema.ts) uses protobufjs `toObject` with defaults, arrays, enums as their
+// names and 64-bit integers as numbers, so every scalar is present and field names stay as in the
+// .proto file (snake_case). Sub-messages that were not set decode as null.
+
+export interface Vector3 {
+  x: number;
+  y: number;
+  z: number;
+}
+
+export interface Quaternion {
+  x: number;
+  y: number;
+  z: number;
+  w: number;
+}
+
+export interface Pose {
+  position: Vector3 | null; // [m]
+  orientation: Quaternion | null;
+}
+
+export type Role = "ROLE_UNSPECIFIED" | "ROLE_VIEWER" | "ROLE_OPERATOR" | "ROLE_MAINTAINER";
+
+export interface CableState {
+  direction: Vector3 | null;
+  tension: number; // [N]
+  tension_min: number; // [N]
+  tension_max: number; // [N]
+  swivel_angle: number; // [rad]
+  tension_measured: boolean;
+  length: number; // [m]
+}
+
+export interface MagnetState {
+  index: number;
+  on: boolean;
+  plate_attached: boolean;
+  plate_id: number;
+  plate_category: string;
+}
+
+export interface Plate {
+  id: number;
+  category: string;
+  pose: Pose | null;
+  size: Vector3 | null; // [m]
+  mass: number; // [kg]
+  attached: boolean;
+}
+
+export interface PayloadState {
+  mass: number; // [kg]
+  centre_of_mass: Vector3 | null; // [m] platform frame
+  valid: boolean;
+  source: string;
+}
+
+export type SafetyStateKind =
+  | "SAFETY_STATE_UNKNOWN"
+  | "SAFETY_STATE_OPERATIONAL"
+  | "SAFETY_STATE_STOPPING"
+  | "SAFETY_STATE_STOPPED";
+
+export type StopCategory = "STOP_CATEGORY_NONE" | "STOP_CATEGORY_0" | "STOP_CATEGORY_1";
+
+export interface SafetyStatus {
+  state: SafetyStateKind;
+  stop_category: StopCategory;
+  causes: string[];
+  latched: boolean;
+  reset_allowed: boolean;
+  seq: number;
+}
+
+export type MotionStateKind =
+  | "MOTION_STATE_UNKNOWN"
+  | "MOTION_STATE_IDLE"
+  | "MOTION_STATE_RUNNING"
+  | "MOTION_STATE_PAUSED"
+  | "MOTION_STATE_HOMING"
+  | "MOTION_STATE_MOVING_TO"
+  | "MOTION_STATE_TELEOP"
+  | "MOTION_STATE_STOPPING"
+  | "MOTION_STATE_ERROR";
+
+export interface ProgramError {
+  line: number;
+  column: number;
+  text: string;
+}
+
+export interface MotionStatus {
+  state: MotionStateKind;
+  program_name: string;
+  running_line: number;
+  progress: number;
+  error: ProgramError | null;
+}
+
+export interface ControlFigures {
+  joint_error: number[]; // [rad]
+  alpha: number[];
+  tda_feasible: boolean;
+  tda_feasible_area: number;
+  compute_time: number; // [s]
+}
+
+export interface TeleopStatus {
+  lease_held: boolean;
+  lease_holder: string;
+}
+
+export interface IoStatus {
+  water_jet_on: boolean;
+  tool_axis_deployed: boolean;
+}
+
+export interface CellSnapshot {
+  stamp_ns: number;
+  cycle: number;
+  pose_estimate: Pose | null;
+  pose_setpoint: Pose | null;
+  cables: CableState[];
+  magnets: MagnetState[];
+  plates: Plate[];
+  payload: PayloadState | null;
+  safety: SafetyStatus | null;
+  motion: MotionStatus | null;
+  control: ControlFigures | null;
+  teleop: TeleopStatus | null;
+  io: IoStatus | null;
+  simulated: boolean;
+}
+
+export interface CableGeometry {
+  exit_point: Vector3 | null; // [m] base frame
+  anchor: Vector3 | null; // [m] platform frame
+  pulley_radius: number; // [m]
+  pulley_axis: Vector3 | null;
+  tension_min: number; // [N]
+  tension_max: number; // [N]
+}
+
+export interface WorkspaceBounds {
+  min: Vector3 | null;
+  max: Vector3 | null;
+}
+
+export interface CameraInfo {
+  stream_url: string;
+  mount: Pose | null; // camera frame in the platform frame
+  horizontal_fov: number; // [rad]
+  width: number;
+  height: number;
+}
+
+export interface CellGeometry {
+  stamp_ns: number;
+  cell_name: string;
+  cables: CableGeometry[];
+  frame_size: Vector3 | null;
+  home_pose: Pose | null;
+  workspace: WorkspaceBounds | null;
+  camera: CameraInfo | null;
+  magnet_count: number;
+  platform_size: Vector3 | null;
+}
+
+export interface ProgramText {
+  stamp_ns: number;
+  name: string;
+  text: string;
+  builtin: boolean;
+  builtin_names: string[];
+}
+
+export type PartEventKind =
+  | "PART_EVENT_UNKNOWN"
+  | "PART_EVENT_PICKED"
+  | "PART_EVENT_PLACED"
+  | "PART_EVENT_DROPPED"
+  | "PART_EVENT_REJECTED";
+
+export interface PartEvent {
+  stamp_ns: number;
+  kind: PartEventKind;
+  plate_id: number;
+  category: string;
+  pose: Pose | null;
+  measured_mass: number;
+  program_name: string;
+  program_line: number;
+  operator_name: string;
+}
+
+export interface SessionState {
+  stamp_ns: number;
+  session_id: number;
+  role: Role;
+  user_name: string;
+  authenticated: boolean;
+  lease_held: boolean;
+  lease_held_by_you: boolean;
+  lease_holder: string;
+}
+
+// Client channels -------------------------------------------------------------------------------
+
+export interface TeleopInput {
+  twist: number[]; // [1] normalized [vx, vy, vz, wx, wy, wz], each in [-1, 1]
+  dead_man: boolean;
+  seq: number;
+}
+
+export interface MagnetCommand {
+  index: number;
+  on: boolean;
+}
+
+export type ProgramAction =
+  | "PROGRAM_ACTION_LOAD_TEXT"
+  | "PROGRAM_ACTION_LOAD_BUILTIN"
+  | "PROGRAM_ACTION_START"
+  | "PROGRAM_ACTION_PAUSE"
+  | "PROGRAM_ACTION_RESUME"
+  | "PROGRAM_ACTION_ABORT"
+  | "PROGRAM_ACTION_HOME"
+  | "PROGRAM_ACTION_MOVE_TO";
+
+export interface ProgramCommand {
+  action: ProgramAction;
+  program_name?: string;
+  program_text?: string;
+  target?: Pose;
+}
+
+export interface SafetyCommand {
+  action: "SAFETY_ACTION_ESTOP" | "SAFETY_ACTION_RESET";
+}
+
+export interface IoCommand {
+  action: "IO_ACTION_WATER_JET" | "IO_ACTION_TOOL_AXIS";
+  on: boolean;
+}
+
+/** Topics of the gateway (hmi.proto header) and the schema of each. */
+export const SERVER_TOPICS = {
+  snapshot: "/cell/snapshot",
+  geometry: "/cell/geometry",
+  program: "/cell/program",
+  parts: "/cell/parts",
+  session: "/gateway/session",
+} as const;
+
+export const CLIENT_TOPICS = {
+  teleop: { topic: "/operator/teleop", schemaName: "cdpr.hmi.TeleopInput" },
+  magnets: { topic: "/operator/magnets", schemaName: "cdpr.hmi.MagnetCommand" },
+  program: { topic: "/operator/program", schemaName: "cdpr.hmi.ProgramCommand" },
+  safety: { topic: "/operator/safety", schemaName: "cdpr.hmi.SafetyCommand" },
+  io: { topic: "/operator/io", schemaName: "cdpr.hmi.IoCommand" },
+} as const;
+
+export type ClientTopicKey = keyof typeof CLIENT_TOPICS;

@@ -1,0 +1,371 @@
+// Smaller panels: status bar, safety (e-stop, state, causes, reset), magnets and cell I/O, the part
+// traceability log, and the gateway's messages.
+import type { AppState } from "../app_state";
+import type { IoCommand, MagnetCommand, SafetyCommand } from "../model/messages";
+import { categoryColour, motionLabel, partEventLabel, safetyLabel, stopCategoryLabel } from "../model/labels";
+import { roleLabel } from "../model/roles";
+import { colourCss } from "../model/tension";
+import { h, operatorControl } from "./dom";
+
+// ---------------------------------------------------------------------------------------------
+
+export class StatusBar {
+  readonly element: HTMLElement;
+  private readonly state: AppState;
+  private readonly connection = h("span", { class: "pill", testid: "connection-state" }, "Not connected");
+  private readonly connectionDetail = h("span", { class: "detail", testid: "connection-detail" });
+  private readonly cell = h("span", { class: "cell-name", testid: "cell-name" }, "Cell");
+  private readonly user = h("span", { testid: "user-name" }, "—");
+  private readonly role = h("span", { class: "pill", testid: "role" }, "Unknown role");
+  private readonly lease = h("span", { class: "pill", testid: "session-lease" }, "Control free");
+  private readonly motion = h("span", { class: "pill", testid: "motion-state" }, "Motion state unknown");
+  private readonly simulated = h("span", { class: "pill warn", testid: "simulated", hidden: true }, "SIMULATION");
+  private readonly age = h("span", { class: "pill", testid: "data-age", hidden: true });
+
+  constructor(state: AppState) {
+    this.state = state;
+    this.element = h(
+      "header",
+      { class: "status-bar" },
+      h("span", { class: "brand" }, "CDPR"),
+      this.cell,
+      this.simulated,
+      this.connection,
+      this.connectionDetail,
+      h("span", { class: "spacer" }),
+      this.motion,
+      this.age,
+      h("span", { class: "who" }, this.user),
+      this.role,
+      this.lease,
+    );
+    state.on("connection", () => this.render());
+    state.on("session", () => this.render());
+    state.on("geometry", () => this.render());
+    state.on("snapshot", () => this.renderSnapshot());
+    setInterval(() => this.renderAge(), 500);
+    this.render();
+  }
+
+  private render(): void {
+    const c = this.state.connection;
+    const words: Record<string, [string, string]> = {
+      idle: ["Not connected", "idle"],
+      connecting: ["Connecting", "warn"],
+      connected: ["Connected", "ok"],
+      waiting: ["Connection lost", "alarm"],
+      stopped: ["Disconnected", "idle"],
+    };
+    const [text, tone] = words[c.phase] ?? ["Unknown", "idle"];
+    this.connection.textContent = text;
+    this.connection.dataset.tone = tone;
+    this.connection.dataset.phase = c.phase;
+    this.connectionDetail.textContent = c.phase === "connected" ? "" : c.detail;
+    const s = this.state.session;
+    this.user.textContent = s ? s.user_name || "—" : "—";
+    this.role.textContent = roleLabel(s?.role);
+    this.role.dataset.role = s?.role ?? "";
+    this.lease.textContent = s?.lease_held_by_you ? "You have control" : s?.lease_held ? `Control: ${s.lease_holder}` : "Control free";
+    this.lease.dataset.tone = s?.lease_held_by_you ? "ok" : s?.lease_held ? "warn" : "idle";
+    const g = this.state.geometry;
+    this.cell.textContent = g?.cell_name ? `Cell ${g.cell_name.toUpperCase()}` : "Cell";
+  }
+
+  private renderSnapshot(): void {
+    const s = this.state.snapshot;
+    this.simulated.hidden = !s?.simulated;
+    const text = motionLabel(s?.motion?.state);
+    if (this.motion.textContent !== text) this.motion.textContent = text;
+    this.motion.dataset.tone = s?.motion?.state === "MOTION_STATE_ERROR" ? "alarm" : s?.motion?.state === "MOTION_STATE_IDLE" ? "idle" : "ok";
+  }
+
+  private renderAge(): void {
+    if (this.state.connection.phase !== "connected") {
+      this.age.hidden = true;
+      return;
+    }
+    const ageS = this.state.snapshot ? (performance.now() - this.state.snapshotTimeMs) / 1000 : Infinity;
+    this.age.hidden = ageS < 1;
+    this.age.textContent = Number.isFinite(ageS) ? `No cell data for ${ageS.toFixed(0)} s` : "No cell data yet";
+    this.age.dataset.tone = "alarm";
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+/** [ms] Without a snapshot for this long the safety state is shown as unknown. */
+const STALE_AFTER_MS = 1500;
+
+export class SafetyPanel {
+  readonly element: HTMLElement;
+  readonly estopButton: HTMLButtonElement;
+  private readonly state: AppState;
+  private readonly send: (command: SafetyCommand) => boolean;
+  private readonly stateText = h("div", { class: "safety-state", testid: "safety-state" }, "Safety state unknown");
+  private readonly category = h("div", { class: "safety-category", testid: "safety-category" });
+  private readonly causes = h("ul", { class: "safety-causes", testid: "safety-causes" });
+  private readonly resetButton: HTMLButtonElement;
+  private readonly resetNote = h("p", { class: "note", testid: "safety-reset-note" });
+  private readonly estopFeedback = h("div", { class: "estop-feedback", testid: "estop-feedback", role: "status" });
+
+  constructor(state: AppState, send: (command: SafetyCommand) => boolean) {
+    this.state = state;
+    this.send = send;
+    this.estopButton = h("button", { class: "estop", testid: "estop", type: "button", "aria-label": "Emergency stop" }, h("span", {}, "EMERGENCY"), h("span", {}, "STOP"));
+    this.estopButton.addEventListener("pointerdown", (event) => {
+      // Act on press, not on release: an e-stop must not wait for the click to complete.
+      event.preventDefault();
+      this.estop();
+    });
+    this.estopButton.addEventListener("keydown", (event) => {
+      if (event.key === "Enter" || event.key === " ") {
+        event.preventDefault();
+        this.estop();
+      }
+    });
+    this.resetButton = h("button", { type: "button", class: "reset", testid: "safety-reset" }, "Reset safety");
+    this.resetButton.addEventListener("click", () => {
+      if (this.send({ action: "SAFETY_ACTION_RESET" })) this.state.addNotice("info", "Safety reset requested");
+      else this.state.addNotice("error", "Reset not sent: not connected");
+    });
+    this.element = h(
+      "section",
+      { class: "panel safety", testid: "safety-panel" },
+      h("h2", {}, "Safety"),
+      this.stateText,
+      this.category,
+      this.causes,
+      this.resetButton,
+      this.resetNote,
+    );
+    state.on("snapshot", () => this.render());
+    state.on("session", () => this.render());
+    state.on("connection", () => this.render());
+    setInterval(() => this.render(), 500); // staleness
+    this.render();
+  }
+
+  /** The feedback line under the e-stop (lives in the header with the button). */
+  get feedback(): HTMLElement {
+    return this.estopFeedback;
+  }
+
+  estop(): void {
+    const sent = this.send({ action: "SAFETY_ACTION_ESTOP" });
+    this.estopFeedback.textContent = sent
+      ? "Emergency stop sent"
+      : "Emergency stop NOT sent: no connection. Use the emergency stop on the cell.";
+    this.estopFeedback.dataset.tone = sent ? "warn" : "alarm";
+    this.state.addNotice(sent ? "warning" : "error", this.estopFeedback.textContent);
+  }
+
+  private render(): void {
+    const connected = this.state.connection.phase === "connected";
+    const fresh = this.state.snapshot !== null && performance.now() - this.state.snapshotTimeMs < STALE_AFTER_MS;
+    const safety = connected && fresh ? this.state.snapshot?.safety : null;
+    const label = safetyLabel(safety?.state);
+    const text = !connected
+      ? "No connection: safety state unknown"
+      : !fresh
+        ? "No recent data from the cell: safety state unknown"
+        : label.text;
+    if (this.stateText.textContent !== text) this.stateText.textContent = text;
+    this.stateText.dataset.tone = safety ? label.tone : "alarm";
+    this.stateText.dataset.state = safety?.state ?? "SAFETY_STATE_UNKNOWN";
+    const category = stopCategoryLabel(safety?.stop_category);
+    const categoryText = category ? `Stop type: ${category}${safety?.latched ? " · latched" : ""}` : "";
+    if (this.category.textContent !== categoryText) this.category.textContent = categoryText;
+    const causes = safety?.causes ?? [];
+    const causesKey = causes.join("\n");
+    if (this.causes.dataset.key !== causesKey) {
+      this.causes.dataset.key = causesKey;
+      this.causes.replaceChildren(...(causes.length ? causes.map((c) => h("li", {}, c)) : [h("li", { class: "none" }, "No active causes")]));
+    }
+    const permissions = this.state.permissions;
+    this.estopButton.disabled = !permissions.estop && this.state.session !== null;
+    this.estopButton.title = this.estopButton.disabled ? "The emergency stop needs a login with an access token" : "Emergency stop";
+    const resetAllowed = safety?.reset_allowed ?? false;
+    this.resetButton.hidden = !permissions.reset;
+    this.resetButton.disabled = !connected || !permissions.reset || !resetAllowed;
+    const note = !permissions.reset
+      ? "Only a maintainer can reset the safety system."
+      : !resetAllowed && safety?.latched
+        ? "Reset is possible once every cause has cleared."
+        : "";
+    if (this.resetNote.textContent !== note) this.resetNote.textContent = note;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+export class IoPanel {
+  readonly element: HTMLElement;
+  private readonly state: AppState;
+  private readonly sendMagnet: (command: MagnetCommand) => boolean;
+  private readonly sendIo: (command: IoCommand) => boolean;
+  private readonly magnets = h("div", { class: "magnets", testid: "magnets" });
+  private readonly io = h("div", { class: "io", testid: "io" });
+  private readonly payload = h("div", { class: "payload", testid: "payload" }, "Payload: —");
+  private magnetCount = -1;
+  private ioBuilt = false;
+
+  constructor(state: AppState, sendMagnet: (c: MagnetCommand) => boolean, sendIo: (c: IoCommand) => boolean) {
+    this.state = state;
+    this.sendMagnet = sendMagnet;
+    this.sendIo = sendIo;
+    this.element = h("section", { class: "panel io-panel", testid: "io-panel" }, h("h2", {}, "Tool"), this.payload, this.magnets, this.io);
+    state.on("geometry", () => this.build());
+    state.on("snapshot", () => this.render());
+    this.build();
+  }
+
+  private build(): void {
+    const count = this.state.geometry?.magnet_count ?? this.state.snapshot?.magnets.length ?? 0;
+    if (count !== this.magnetCount) {
+      this.magnetCount = count;
+      const buttons = Array.from({ length: count }, (_, i) => {
+        const b = operatorControl(h("button", { type: "button", class: "toggle", testid: `magnet-${i}`, "aria-pressed": "false" }, `Magnet ${i + 1}`));
+        b.addEventListener("click", () => {
+          const on = b.getAttribute("aria-pressed") !== "true";
+          this.sendMagnet({ index: i, on });
+        });
+        return b;
+      });
+      this.magnets.replaceChildren(...(count ? [h("div", { class: "label" }, "Magnets"), ...buttons] : []));
+    }
+    // Water jet and tool axis: cells without magnets (ROWC).
+    const showIo = count === 0 && this.state.geometry !== null;
+    if (showIo && !this.ioBuilt) {
+      this.ioBuilt = true;
+      const jet = operatorControl(h("button", { type: "button", class: "toggle", testid: "io-water-jet", "aria-pressed": "false" }, "Water jet"));
+      jet.addEventListener("click", () => this.sendIo({ action: "IO_ACTION_WATER_JET", on: jet.getAttribute("aria-pressed") !== "true" }));
+      const tool = operatorControl(h("button", { type: "button", class: "toggle", testid: "io-tool-axis", "aria-pressed": "false" }, "Tool axis out"));
+      tool.addEventListener("click", () => this.sendIo({ action: "IO_ACTION_TOOL_AXIS", on: tool.getAttribute("aria-pressed") !== "true" }));
+      this.io.replaceChildren(h("div", { class: "label" }, "Cleaning"), jet, tool);
+    } else if (!showIo && this.ioBuilt) {
+      this.ioBuilt = false;
+      this.io.replaceChildren();
+    }
+    this.render();
+  }
+
+  private render(): void {
+    const s = this.state.snapshot;
+    if (!s) return;
+    if (s.magnets.length !== this.magnetCount && !this.state.geometry) this.build();
+    for (const m of s.magnets) {
+      const b = this.magnets.querySelector<HTMLButtonElement>(`[data-testid="magnet-${m.index}"]`);
+      if (!b) continue;
+      b.setAttribute("aria-pressed", String(m.on));
+      const text = `Magnet ${m.index + 1}: ${m.on ? "ON" : "off"}${m.plate_attached ? ` · plate ${m.plate_id}` : ""}`;
+      if (b.textContent !== text) b.textContent = text;
+    }
+    const jet = this.io.querySelector<HTMLButtonElement>('[data-testid="io-water-jet"]');
+    const tool = this.io.querySelector<HTMLButtonElement>('[data-testid="io-tool-axis"]');
+    if (jet) {
+      jet.setAttribute("aria-pressed", String(s.io?.water_jet_on ?? false));
+      jet.textContent = `Water jet: ${s.io?.water_jet_on ? "ON" : "off"}`;
+    }
+    if (tool) {
+      tool.setAttribute("aria-pressed", String(s.io?.tool_axis_deployed ?? false));
+      tool.textContent = `Tool axis: ${s.io?.tool_axis_deployed ? "out" : "in"}`;
+    }
+    const p = s.payload;
+    const text = p
+      ? p.valid
+        ? `Payload ${p.mass.toFixed(1)} kg · centre of mass (${fmt(p.centre_of_mass?.x)}, ${fmt(p.centre_of_mass?.y)}, ${fmt(p.centre_of_mass?.z)}) m${p.source ? ` · from ${p.source}` : ""}`
+        : "Payload: estimating…"
+      : "Payload: —";
+    if (this.payload.textContent !== text) this.payload.textContent = text;
+  }
+}
+
+function fmt(v: number | undefined): string {
+  return (v ?? 0).toFixed(3);
+}
+
+// ---------------------------------------------------------------------------------------------
+
+export class PartsTable {
+  readonly element: HTMLElement;
+  private readonly state: AppState;
+  private readonly body = h("tbody", {});
+  private readonly empty = h("p", { class: "note" }, "No part events yet.");
+  private rendered = 0;
+
+  constructor(state: AppState) {
+    this.state = state;
+    this.element = h(
+      "section",
+      { class: "panel parts", testid: "parts-panel" },
+      h("h2", {}, "Part traceability"),
+      this.empty,
+      h(
+        "div",
+        { class: "table-scroll" },
+        h(
+          "table",
+          { testid: "parts-table" },
+          h("thead", {}, h("tr", {}, ...["Time", "Event", "Plate", "Category", "Measured mass", "Program", "Operator"].map((t) => h("th", {}, t)))),
+          this.body,
+        ),
+      ),
+    );
+    state.on("parts", () => this.render());
+  }
+
+  private render(): void {
+    const parts = this.state.parts;
+    this.empty.hidden = parts.length > 0;
+    if (parts.length < this.rendered) {
+      this.body.replaceChildren();
+      this.rendered = 0;
+    }
+    for (const event of parts.slice(this.rendered)) {
+      const time = event.stamp_ns > 0 ? new Date(event.stamp_ns / 1e6).toLocaleTimeString() : "—";
+      const swatch = h("span", { class: "swatch", style: `background:${colourCss(categoryColour(event.category))}` });
+      const row = h(
+        "tr",
+        { "data-kind": event.kind },
+        h("td", {}, time),
+        h("td", {}, partEventLabel(event.kind)),
+        h("td", {}, String(event.plate_id)),
+        h("td", {}, swatch, event.category),
+        h("td", {}, `${event.measured_mass.toFixed(1)} kg`),
+        h("td", {}, event.program_name ? `${event.program_name}:${event.program_line}` : "—"),
+        h("td", {}, event.operator_name || "—"),
+      );
+      this.body.prepend(row);
+    }
+    this.rendered = parts.length;
+    while (this.body.childElementCount > 200) this.body.lastElementChild?.remove();
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+/** [ms] How long a message of the gateway stays on screen. */
+const NOTICE_SHOWN_MS = 15_000;
+
+export class NoticeLog {
+  readonly element: HTMLElement;
+  private readonly state: AppState;
+
+  constructor(state: AppState) {
+    this.state = state;
+    this.element = h("div", { class: "notices", testid: "messages", role: "log", "aria-live": "polite" });
+    state.on("notice", () => this.render());
+    setInterval(() => this.render(), 1000);
+  }
+
+  private render(): void {
+    const now = performance.now();
+    const recent = this.state.notices.filter((n) => now - n.timeMs < NOTICE_SHOWN_MS).slice(-4);
+    const key = recent.map((n) => `${n.level}${n.text}${n.count}`).join("\n");
+    if (this.element.dataset.key === key) return;
+    this.element.dataset.key = key;
+    this.element.replaceChildren(
+      ...recent.map((n) => h("div", { class: `notice ${n.level}` }, n.count > 1 ? `${n.text} (×${n.count})` : n.text)),
+    );
+  }
+}

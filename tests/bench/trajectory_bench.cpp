@@ -1,0 +1,107 @@
+// Benchmarks of the trajectory area:
+//  - parse + plan + workspace check (tension feasibility at 500 Hz) of a 10 000-line program of
+//    short segments on ROMP (target <= 1 s);
+//  - s-curve sampling (target <= 50 ns per sample);
+//  - sampling a planned trajectory with the cursor (the service's per-cycle call).
+#include <benchmark/benchmark.h>
+
+#include <string>
+
+#include "cdpr/test/test_cells.hpp"
+#include "cdpr/trajectory/program_loader.hpp"
+#include "cdpr/trajectory/s_curve.hpp"
+
+namespace {
+
+// 10 000 lines of 1 mm segments (CAM-like output): runs of 500 collinear 1 mm segments along x,
+// joined by 20 mm steps along y (90 deg corners blended within 0.5 mm), at 0.1 m/s: about 10 m
+// and 120 s of motion, i.e. ~60 000 tension-feasibility checks at 500 Hz.
+std::string ten_thousand_lines() {
+  std::string text = "G21 G90 G64 P0.5 F6000\nG1 X-250 Y-1000 Z1500\n";
+  double x = -250.0;
+  double y = -1000.0;
+  double dx = 1.0;
+  int run = 0;
+  for (int i = 2; i < 10000; ++i) {
+    if (run == 500) {
+      y += 20.0;
+      dx = -dx;
+      run = 0;
+    } else {
+      x += dx;
+      ++run;
+    }
+    text += "G1 X" + std::to_string(x) + " Y" + std::to_string(y) + "\n";
+  }
+  return text;
+}
+
+void BM_ParsePlanCheck10kLines(benchmark::State& state) {
+  const cdpr::CellModel& cell = cdpr::test::cell("romp");
+  const std::string text = ten_thousand_lines();
+  double duration = 0.0;
+  for (auto _ : state) {
+    const cdpr::LoadedProgram p = cdpr::load_gcode_program(text, "bench.ngc", cell);
+    if (!p.ok()) {
+      state.SkipWithError(p.errors.front().to_string().c_str());
+      return;
+    }
+    duration = p.trajectory->duration();
+    benchmark::DoNotOptimize(duration);
+  }
+  state.counters["program_s"] = duration;
+}
+BENCHMARK(BM_ParsePlanCheck10kLines)->Unit(benchmark::kMillisecond);
+
+void BM_SCurveSample(benchmark::State& state) {
+  cdpr::SCurveInput in;
+  in.p1 = 2.0;
+  in.v_max = 1.0;
+  in.a_max = 0.5;
+  in.j_max = 1.0;
+  cdpr::SCurveProfile profile;
+  (void)cdpr::plan_s_curve(in, profile);
+  double t = 0.0;
+  const double dt = profile.duration / 997.0;
+  for (auto _ : state) {
+    const cdpr::SCurveState s = profile.sample(t);
+    benchmark::DoNotOptimize(s);
+    t += dt;
+    if (t > profile.duration) t = 0.0;
+  }
+}
+BENCHMARK(BM_SCurveSample);
+
+void BM_SCurvePlan(benchmark::State& state) {
+  cdpr::SCurveInput in;
+  in.p1 = 1.3;
+  in.v0 = 0.2;
+  in.v1 = 0.1;
+  in.v_max = 1.0;
+  in.a_max = 0.5;
+  in.j_max = 1.0;
+  cdpr::SCurveProfile profile;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(cdpr::plan_s_curve(in, profile));
+  }
+}
+BENCHMARK(BM_SCurvePlan);
+
+void BM_TrajectoryCursorCycle(benchmark::State& state) {
+  const cdpr::CellModel& cell = cdpr::test::cell("romp");
+  const cdpr::LoadedProgram p = cdpr::load_gcode_program(ten_thousand_lines(), "bench.ngc", cell);
+  cdpr::TrajectoryCursor cursor(*p.trajectory);
+  cdpr::TrajectorySample s;
+  double t = 0.0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(cursor.advance(t, s));
+    t += 0.002;
+    if (t > p.trajectory->duration()) {
+      t = 0.0;
+      cursor.reset();
+    }
+  }
+}
+BENCHMARK(BM_TrajectoryCursorCycle);
+
+}  // namespace

@@ -1,0 +1,167 @@
+// Cable-failure detection: a sudden tension loss, not a slow decrease, not noise, not slack.
+#include "cdpr/safety/cable_failure_detector.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "cdpr/test/test_cells.hpp"
+
+namespace cdpr {
+namespace {
+
+constexpr std::int64_t kPeriodNs = 2'000'000;  // 500 Hz
+
+struct Detector {
+  explicit Detector(const CellModel& cell)
+      : detector(CableFailureOptions::from_cell(cell), cell.control.rate) {
+    usable.fill(true);
+  }
+  CableFailureResult feed(const CableVector& t) {
+    CableFailureResult r;
+    stamp += kPeriodNs;
+    detector.update(stamp, t, usable, r);
+    return r;
+  }
+  CableFailureDetector detector;
+  std::array<bool, kCableCount> usable{};
+  std::int64_t stamp = 5'000'000'000;
+};
+
+TEST(CableFailureDetector, DefaultsFromTheCell) {
+  const CableFailureOptions romp = CableFailureOptions::from_cell(test::cell("romp"));
+  EXPECT_DOUBLE_EQ(romp.threshold, 50.0);
+  EXPECT_DOUBLE_EQ(romp.min_reference, 100.0);
+  EXPECT_DOUBLE_EQ(romp.drop_fraction, 0.5);
+  EXPECT_DOUBLE_EQ(romp.window, 0.02);
+  EXPECT_DOUBLE_EQ(CableFailureOptions::from_cell(test::cell("rowc")).threshold, 10.0);
+}
+
+TEST(CableFailureDetector, SuddenLossIsDetectedOnTheRightCable) {
+  const CellModel& cell = test::cell("romp");
+  Detector d(cell);
+  CableVector t = cell.calibration_tensions;
+  for (int k = 0; k < 20; ++k) {
+    EXPECT_FALSE(d.feed(t).failed[5]);
+  }
+  // The cable unloads over 3 cycles (6 ms), as an elastic cable snapping.
+  const double t0 = t(5);
+  t(5) = 0.6 * t0;
+  EXPECT_FALSE(d.feed(t).failed[5]);
+  t(5) = 0.2 * t0;
+  EXPECT_FALSE(d.feed(t).failed[5]);  // 100 N: still above the 50 N threshold
+  t(5) = 2.0;
+  const CableFailureResult r = d.feed(t);
+  EXPECT_TRUE(r.failed[5]);
+  EXPECT_TRUE(r.detected[5]);
+  EXPECT_DOUBLE_EQ(r.reference(5), t0);
+  for (int i = 0; i < kCableCount; ++i) {
+    if (i != 5) {
+      EXPECT_FALSE(r.failed[static_cast<std::size_t>(i)]) << i;
+    }
+  }
+  // The condition stays until the cable is re-tensioned, but is detected once.
+  const CableFailureResult later = d.feed(t);
+  EXPECT_TRUE(later.failed[5]);
+  EXPECT_FALSE(later.detected[5]);
+  t(5) = 300.0;
+  EXPECT_FALSE(d.feed(t).failed[5]);
+}
+
+TEST(CableFailureDetector, SlowDecreaseToZeroIsNotAFailure) {
+  const CellModel& cell = test::cell("romp");
+  Detector d(cell);
+  CableVector t = cell.calibration_tensions;
+  const double t0 = t(0);
+  for (int k = 0; k <= 250; ++k) {  // 500 ms from 474 N to 0: 19 N per 20 ms window
+    t(0) = t0 * (1.0 - k / 250.0);
+    ASSERT_FALSE(d.feed(t).failed[0]) << k;
+  }
+}
+
+TEST(CableFailureDetector, TheSameLossOver200msIsNotSudden) {
+  // A linear fall to zero over T trips iff the tension one window before the end,
+  // t0 * window / T, is at least min_reference (100 N on ROMP): T <= 103 ms for 513 N, i.e. the
+  // detector asks for a fall faster than min_reference / window = 5 kN/s into the threshold.
+  const CellModel& cell = test::cell("romp");
+  Detector d(cell);
+  CableVector t = cell.calibration_tensions;
+  const double t0 = t(2);
+  for (int k = 0; k < 10; ++k) {
+    (void)d.feed(t);
+  }
+  bool failed = false;
+  for (int k = 1; k <= 100; ++k) {
+    t(2) = t0 * (1.0 - k / 100.0);
+    failed = failed || d.feed(t).failed[2];
+  }
+  EXPECT_FALSE(failed);
+  // ... whereas over 16 ms it is.
+  Detector fast(cell);
+  t = cell.calibration_tensions;
+  for (int k = 0; k < 10; ++k) {
+    (void)fast.feed(t);
+  }
+  for (int k = 1; k <= 8; ++k) {
+    t(2) = t0 * (1.0 - k / 8.0);
+    failed = failed || fast.feed(t).failed[2];
+  }
+  EXPECT_TRUE(failed);
+}
+
+TEST(CableFailureDetector, LowButSteadyTensionIsSlackNotFailure) {
+  const CellModel& cell = test::cell("romp");
+  Detector d(cell);
+  CableVector t = cell.calibration_tensions;
+  t(4) = 10.0;  // below the slack alarm 25 N, steady
+  for (int k = 0; k < 100; ++k) {
+    ASSERT_FALSE(d.feed(t).failed[4]);
+  }
+  t(4) = 0.0;  // from an already slack cable: no reference, no failure
+  EXPECT_FALSE(d.feed(t).failed[4]);
+}
+
+TEST(CableFailureDetector, SensorNoiseNeverTrips) {
+  const CellModel& cell = test::cell("romp");  // sigma 5 N
+  Detector d(cell);
+  std::mt19937 rng(42);
+  std::normal_distribution<double> noise(0.0, 3.0 * cell.force_sensors.noise_sigma);
+  for (int k = 0; k < 5000; ++k) {
+    CableVector t = cell.calibration_tensions;
+    for (int i = 0; i < kCableCount; ++i) {
+      t(i) += noise(rng);
+    }
+    const CableFailureResult r = d.feed(t);
+    for (bool f : r.failed) {
+      ASSERT_FALSE(f) << k;
+    }
+  }
+}
+
+TEST(CableFailureDetector, UnusableSamplesAreSkipped) {
+  const CellModel& cell = test::cell("rowc");
+  Detector d(cell);
+  CableVector t = cell.calibration_tensions;
+  for (int k = 0; k < 10; ++k) {
+    (void)d.feed(t);
+  }
+  d.usable[3] = false;
+  t(3) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(d.feed(t).failed[3]);
+  d.usable[3] = true;
+  t(3) = 0.5;
+  EXPECT_TRUE(d.feed(t).failed[3]);  // 70.6 N -> 0.5 N
+}
+
+TEST(CableFailureDetector, OptionsOutOfRangeAreRejected) {
+  CableFailureOptions o = CableFailureOptions::from_cell(test::cell("romp"));
+  o.drop_fraction = 1.5;
+  EXPECT_THROW(CableFailureDetector(o, 500.0), std::invalid_argument);
+  o = CableFailureOptions::from_cell(test::cell("romp"));
+  o.window = 0.05;  // 100 samples at 2 kHz
+  EXPECT_THROW(CableFailureDetector(o, 2000.0), std::invalid_argument);
+  EXPECT_NO_THROW(CableFailureDetector(o, 500.0));
+}
+
+}  // namespace
+}  // namespace cdpr
