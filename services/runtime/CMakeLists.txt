@@ -15,4 +15,8 @@ if(TARGET cdpr_dds_types)
   cdpr_library(runtime_service SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/src/service
                INCLUDE_DIR ${runtime_include}
                DEPS cdpr::runtime_dds cdpr::runtime_config spdlog::spdlog CLI11::CLI11)
+  # Process supervisor: starts services, waits for their ServiceStatus, leaves none behind.
+  cdpr_library(runtime_launch SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/src/launch
+               INCLUDE_DIR ${runtime_include}
+               DEPS cdpr::runtime_service Threads::Threads)
 endif()

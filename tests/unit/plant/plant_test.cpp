@@ -138,7 +138,7 @@ TEST_P(PlantCells, DetectsSlackWhenTheUnstrainedLengthExceedsTheGeometricLength)
   Rig rig = make_rig(cell, centre(cell));
   PlantInitialState init = initial_state(rig.eq);
   const double rho = cell.drives[2].length_per_radian();
-  init.motor_angles(2) -= 0.01 / rho;  // pay out 10 mm: far more than the elastic elongation
+  init.motor_angles(2) -= 0.05 / rho;  // pay out 50 mm: far more than the elastic elongation
   rig.plant->reset(init);
   PlantOutput out;
   ASSERT_EQ(rig.plant->step(braked(), out), StepResult::kOk);

@@ -1,0 +1,61 @@
+#pragma once
+// Command line of cdpr-sim: the common service options (service_options.hpp: --cell --domain
+// --partition --log-level --log-file) plus
+//
+//   --mode realtime|lockstep     pacing of the drive cycle (default realtime; tests use lockstep)
+//   --lockstep-timeout-ms N      lockstep: longest wait for the DriveCommand answering a cycle once
+//                                a controller is commanding (default 100); a timeout is a missed
+//                                command
+//   --lockstep-start-timeout-ms N  lockstep: longest wait at cycle 0 for the first DriveCommand
+//                                (default 30000); afterwards the sim runs on with drives disabled
+//   --load NAME                  load attached at start: M0 (= MP, nothing), a plate id of the cell
+//                                (M1, M2: plate under the magnets), or a named load of the cell
+//                                (MPNC, MP, MPM1, MPM2, ...; see sim_setup.hpp)
+//   --calibration FILE           calibration file applied over the cell file
+//   --start-pose x,y,z,r,p,y     start pose [m, m, m, deg, deg, deg] (default: the cell's home)
+//   --seed N                     noise seed (default: the cell's simulation.seed)
+//   --require-safety             drives may only be enabled once a SafetyState allows it (default
+//                                off until cdpr-safety exists; see drive_supervisor.hpp)
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "cdpr/model/types.hpp"
+#include "cdpr/runtime/service/service_options.hpp"
+
+namespace CLI {
+class App;
+}
+
+namespace cdpr::sim {
+
+enum class SimMode : std::uint8_t {
+  kRealtime,  // cycles paced on CLOCK_MONOTONIC with absolute sleeps
+  kLockstep,  // a cycle advances when the DriveCommand answering the previous one has arrived
+};
+
+[[nodiscard]] std::string_view to_string(SimMode mode) noexcept;
+
+struct SimOptions {
+  runtime::ServiceOptions service;
+  SimMode mode = SimMode::kRealtime;
+  std::chrono::milliseconds lockstep_timeout{100};         // > 0
+  std::chrono::milliseconds lockstep_start_timeout{30000}; // >= 0
+  std::string load;                     // empty = nothing attached (MP)
+  std::string calibration_file;         // empty = none
+  std::optional<Vec6> start_pose;       // [m, m, m, rad, rad, rad] x y z roll pitch yaw
+  std::optional<unsigned> seed;
+  bool require_safety = false;
+};
+
+// Registers the options on `app`, writing into `options` (which must outlive parsing).
+void add_sim_options(CLI::App& app, SimOptions& options);
+
+// "x,y,z,roll,pitch,yaw" in [m] and [deg] -> [m] and [rad]. Throws std::invalid_argument naming
+// the option, the value and the expected form.
+[[nodiscard]] Vec6 parse_start_pose(std::string_view text);
+
+}  // namespace cdpr::sim

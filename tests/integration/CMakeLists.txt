@@ -1,0 +1,22 @@
+# tests/integration: real processes (cdpr-sim and the other services) on loopback DDS, label
+# "integration". Every *_test.cpp of this folder goes into the executable integration_tests (no
+# edit needed to add a test); the shared harness is cdpr_integration_support (support/). Each test
+# runs in its own process (gtest_discover_tests) with its own domain and partition, so ctest -j is safe.
+if(NOT TARGET cdpr::runtime_launch OR NOT TARGET cdpr::sim_service)
+  return()
+endif()
+
+add_subdirectory(support)
+
+file(GLOB integration_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+if(integration_test_sources)
+  cdpr_executable(integration_tests SOURCES ${integration_test_sources}
+                  DEPS cdpr_integration_support cdpr::sim_service cdpr_test_support GTest::gtest_main)
+  # The service executables the tests start (those that exist in this tree).
+  foreach(service cdpr-sim cdpr-control cdpr-trajectory cdpr-estimation cdpr-safety)
+    if(TARGET ${service})
+      add_dependencies(integration_tests ${service})
+    endif()
+  endforeach()
+  gtest_discover_tests(integration_tests PROPERTIES LABELS integration TIMEOUT 180 DISCOVERY_TIMEOUT 60)
+endif()

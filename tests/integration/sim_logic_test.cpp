@@ -1,0 +1,197 @@
+// The pure logic of cdpr-sim without processes: the drive supervisor (enable / watchdog / STO),
+// the fault injector's mapping of SimCommand, and the start state (loads, equilibrium).
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "cdpr/model/cable_geometry.hpp"
+#include "cdpr/sim/drive_supervisor.hpp"
+#include "cdpr/sim/fault_injector.hpp"
+#include "cdpr/sim/sim_options.hpp"
+#include "cdpr/sim/sim_setup.hpp"
+#include "cdpr/test/test_cells.hpp"
+#include "idl/dds/drive.h"
+
+namespace cdpr::sim {
+namespace {
+
+constexpr std::int64_t kMs = 1'000'000;
+
+DriveSupervisorInput at(std::uint64_t cycle, std::optional<CommandSample> command = {},
+                        std::optional<SafetySample> safety = {}) {
+  DriveSupervisorInput input;
+  input.cycle = cycle;
+  input.now_ns = static_cast<std::int64_t>(cycle) * 2 * kMs;
+  input.command = command;
+  input.safety = safety;
+  return input;
+}
+
+TEST(DriveSupervisor, StartsDisabledAndEnablesOnAFreshEnableCommand) {
+  DriveSupervisor supervisor;
+  auto out = supervisor.update(at(0));
+  EXPECT_EQ(out.mode, DriveMode::kDisabled);
+  EXPECT_FALSE(out.enable);
+  EXPECT_FALSE(out.sto);
+  EXPECT_EQ(out.fault_bits, 0U);
+  for (std::uint64_t k = 1; k < 100; ++k) EXPECT_FALSE(supervisor.update(at(k)).sto) << "not armed before a command";
+  out = supervisor.update(at(100, CommandSample{100, true}));
+  EXPECT_EQ(out.mode, DriveMode::kEnabled);
+  EXPECT_TRUE(out.enable);
+  EXPECT_TRUE(out.command_fresh);
+}
+
+TEST(DriveSupervisor, CommandWatchdogTripsAfterFiveUnansweredCyclesAndLatches) {
+  DriveSupervisor supervisor;
+  (void)supervisor.update(at(10, CommandSample{10, true}));
+  // Cycles 11..14 unanswered: the held command still drives.
+  for (std::uint64_t k = 11; k <= 14; ++k) EXPECT_TRUE(supervisor.update(at(k, CommandSample{10, true})).enable) << k;
+  const auto out = supervisor.update(at(15, CommandSample{10, true}));
+  EXPECT_EQ(out.mode, DriveMode::kTripped);
+  EXPECT_TRUE(out.tripped_now);
+  EXPECT_TRUE(out.sto);
+  EXPECT_FALSE(out.enable);
+  EXPECT_EQ(out.cause, TripCause::kCommandWatchdog);
+  EXPECT_NE(out.fault_bits & cdpr_DRIVE_FAULT_COMMAND_WATCHDOG, 0U);
+  // Fresh commands with enable = true do not re-enable: an enable edge is needed.
+  EXPECT_TRUE(supervisor.update(at(16, CommandSample{16, true})).sto);
+  auto reset = supervisor.update(at(17, CommandSample{17, false}));
+  EXPECT_EQ(reset.mode, DriveMode::kDisabled);
+  EXPECT_FALSE(reset.sto);
+  EXPECT_EQ(reset.fault_bits, 0U);
+  EXPECT_TRUE(supervisor.update(at(18, CommandSample{18, true})).enable);
+  EXPECT_EQ(supervisor.trips(), 1U);
+}
+
+TEST(DriveSupervisor, SafetyStopAndStaleSafetyTripOnlyOnceSafetyWasSeen) {
+  DriveSupervisor supervisor;
+  const SafetySample normal{SafetyPermission::kNormal, 0, 0};
+  (void)supervisor.update(at(1, CommandSample{1, true}, normal));
+  EXPECT_TRUE(supervisor.output().enable);
+  // SafetyState STOPPED: STO.
+  auto out = supervisor.update(at(2, CommandSample{2, true}, SafetySample{SafetyPermission::kStop, 4 * kMs, 2}));
+  EXPECT_EQ(out.cause, TripCause::kSafetyStop);
+  EXPECT_TRUE(out.sto);
+
+  // Stale on both clocks (> 100 ms and > 50 cycles) trips; stale on one clock only does not.
+  DriveSupervisor other;
+  (void)other.update(at(1, CommandSample{1, true}, normal));
+  DriveSupervisorInput only_wall = at(40, CommandSample{40, true}, normal);
+  only_wall.now_ns = 500 * kMs;
+  EXPECT_TRUE(other.update(only_wall).enable) << "lockstep faster than real time";
+  DriveSupervisorInput both = at(60, CommandSample{60, true}, normal);
+  both.now_ns = 500 * kMs;
+  out = other.update(both);
+  EXPECT_EQ(out.cause, TripCause::kSafetyWatchdog);
+  EXPECT_NE(out.fault_bits & cdpr_DRIVE_FAULT_SAFETY_WATCHDOG, 0U);
+}
+
+TEST(DriveSupervisor, RequireSafetyBlocksEnableUntilASafetyStateAllowsIt) {
+  DriveSupervisor supervisor(DriveSupervisorOptions{.require_safety = true});
+  auto out = supervisor.update(at(1, CommandSample{1, true}));
+  EXPECT_FALSE(out.enable);
+  EXPECT_TRUE(out.sto);
+  out = supervisor.update(at(2, CommandSample{2, true}, SafetySample{SafetyPermission::kNormal, 4 * kMs, 2}));
+  EXPECT_TRUE(out.enable);
+  EXPECT_FALSE(out.sto);
+  out = supervisor.update(at(3, CommandSample{3, true}, SafetySample{SafetyPermission::kStopping, 6 * kMs, 3}));
+  EXPECT_TRUE(out.enable) << "SS1 needs torque";
+}
+
+TEST(FaultInjector, MapsRequestsAndExpiresDurationsOnTheDriveClock) {
+  FaultInjector injector(0.002);
+  cdpr_SimCommand command{};
+  command.fault = cdpr_SIM_FAULT_STUCK_SENSOR;
+  command.index = 3;
+  command.duration = 0.1;  // 50 cycles
+  EXPECT_TRUE(injector.apply(command, 100).accepted);
+  EXPECT_TRUE(injector.faults().stuck_sensor[3]);
+  injector.update(149);
+  EXPECT_TRUE(injector.faults().stuck_sensor[3]);
+  injector.update(150);
+  EXPECT_FALSE(injector.faults().stuck_sensor[3]);
+
+  command = {};
+  command.fault = cdpr_SIM_FAULT_CABLE_BREAK;
+  command.index = -1;
+  EXPECT_FALSE(injector.apply(command, 0).accepted);
+  command.index = 9;
+  EXPECT_FALSE(injector.apply(command, 0).accepted);
+
+  command = {};
+  command.fault = cdpr_SIM_FAULT_PUSH_WRENCH_RAMP;
+  command.wrench[0] = 100.0;
+  command.wrench[5] = 20.0;  // moment perpendicular to the force: reproduced by the point
+  command.ramp_rate = 0.5;
+  EXPECT_TRUE(injector.apply(command, 0).accepted);
+  const PushFault& push = injector.faults().push;
+  EXPECT_TRUE(push.active);
+  EXPECT_NEAR(push.max_force, 100.0, 1e-12);
+  EXPECT_NEAR(push.ramp_rate, 50.0, 1e-12);
+  const Vec3 moment = push.point_platform.cross(100.0 * push.direction);
+  EXPECT_NEAR(moment.z(), 20.0, 1e-9);
+  command.wrench[0] = 0.0;
+  EXPECT_FALSE(injector.apply(command, 0).accepted) << "pure moment";
+
+  command = {};
+  command.fault = cdpr_SIM_FAULT_CLEAR;
+  command.index = -1;
+  EXPECT_TRUE(injector.apply(command, 0).accepted);
+  EXPECT_FALSE(injector.faults().push.active);
+}
+
+TEST(SimSetup, LoadsResolveToPlatesAndNamedLoads) {
+  const CellModel& cell = test::cell("romp");
+  EXPECT_EQ(resolve_load(cell, "").payload.mass, 0.0);
+  EXPECT_EQ(resolve_load(cell, "M0").payload.mass, 0.0);
+  const StartLoad m2 = resolve_load(cell, "M2");
+  EXPECT_EQ(m2.plate_id, "M2");
+  EXPECT_NEAR(m2.payload.mass, 249.0, 1e-12);
+  const StartLoad mpm2 = resolve_load(cell, "MPM2");
+  EXPECT_EQ(mpm2.plate_id, "M2");
+  // seed: MP + M2 has its centre of mass about 9 cm along x_p and 1 cm along y_p.
+  const MassProperties total = combine(cell.platform, mpm2.payload);
+  EXPECT_NEAR(total.center_of_mass.x(), 0.09, 0.005);
+  EXPECT_NEAR(total.center_of_mass.y(), 0.01, 0.002);
+  const StartLoad mpnc = resolve_load(cell, "MPNC");
+  EXPECT_NEAR(cell.platform.mass + mpnc.payload.mass, 266.0, 1e-9);
+  EXPECT_THROW((void)resolve_load(cell, "M7"), std::invalid_argument);
+}
+
+TEST(SimSetup, StartStateIsAStaticEquilibriumWithBrakesEngaged) {
+  const CellModel& cell = test::cell("romp");
+  Plant plant(cell);
+  const StartLoad load = resolve_load(cell, "MPM2");
+  const StartState start = start_state(plant, load, cell.home);
+  EXPECT_TRUE(start.initial.brakes_engaged);
+  EXPECT_GT(start.tensions.minCoeff(), 0.0);
+  // W t + w_g = 0 for platform + plate (independent check with the IGM).
+  CableGeometry geometry;
+  geometry.reset(cell);
+  ASSERT_EQ(compute_cable_geometry(cell, plant.physics_model(), cell.home, geometry), GeometryStatus::kOk);
+  const MassProperties body = combine(cell.platform, load.payload);
+  const Vec3 weight = body.mass * CellModel::gravity();
+  const Wrench w = geometry.W * start.tensions;
+  EXPECT_NEAR((w.head<3>() + weight).norm(), 0.0, 1e-6);
+  EXPECT_NEAR((w.tail<3>() + (cell.home.rotation * body.center_of_mass).cross(weight)).norm(), 0.0, 1e-6);
+  // The plant started there stays there with its brakes on.
+  plant.reset(start.initial);
+  PlantInput input;
+  PlantOutput output;
+  for (int k = 0; k < 100; ++k) ASSERT_EQ(plant.step(input, output), StepResult::kOk);
+  EXPECT_LT((plant.pose().position - cell.home.position).norm(), 1e-5);
+  EXPECT_THROW((void)start_state(plant, load, pose_from_xyz_rpy((Vec6() << 0, 0, 5.0, 0, 0, 0).finished())),
+               std::invalid_argument);
+}
+
+TEST(SimOptions, StartPoseIsMetresAndDegrees) {
+  const Vec6 pose = parse_start_pose("0.1, -0.2,1.5,0,0,90");
+  EXPECT_NEAR(pose(2), 1.5, 1e-12);
+  EXPECT_NEAR(pose(5), M_PI / 2, 1e-12);
+  EXPECT_THROW((void)parse_start_pose("1,2,3"), std::invalid_argument);
+  EXPECT_THROW((void)parse_start_pose("1,2,3,4,5,x"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace cdpr::sim
