@@ -70,22 +70,25 @@ GeometryStatus pulley_cable(const CellModel& cell, CableGeometry& g, int i) {
   const Vec3 bo = b - o;
   const double beta_x = bo.dot(x);
   const double beta_z = bo.dot(z);
-  const double dist = std::hypot(beta_x, beta_z);
+  const double dist2 = beta_x * beta_x + beta_z * beta_z;
+  const double dist = std::sqrt(dist2);
   if (!(dist > r)) {
     return GeometryStatus::kInsideSheave;
   }
 
-  // 3. Tangent point.
-  const double psi = std::atan2(beta_z, beta_x) + std::acos(r / dist);
-  const Vec3 tangent = o + r * (std::cos(psi) * x + std::sin(psi) * z);
-
-  // 4. Lengths.
-  // The cable runs along z_i at A_i (sheave angle pi) and wraps with decreasing angle down to psi.
-  const double wrap = std::numbers::pi - psi;
-  const double l_c = std::sqrt(dist * dist - r * r);
+  // 3. Tangent point at psi = atan2(beta_z, beta_x) + acos(r / D), without evaluating the angles:
+  //    cos/sin of the two terms are beta_x/D, beta_z/D and r/D, l_c/D.
+  const double l_c = std::sqrt(dist2 - r * r);
   if (!(l_c > 1e-12)) {
     return GeometryStatus::kDegenerate;
   }
+  const double cos_psi = (beta_x * r - beta_z * l_c) / dist2;
+  const double sin_psi = (beta_z * r + beta_x * l_c) / dist2;
+  const Vec3 tangent = o + r * (cos_psi * x + sin_psi * z);
+
+  // 4. Lengths. The cable runs along z_i at A_i (sheave angle pi) and wraps with decreasing angle
+  //    down to psi.
+  const double wrap = std::numbers::pi - std::atan2(sin_psi, cos_psi);
   g.wrap_angle(i) = wrap;
   g.straight_length(i) = l_c;
   g.length(i) = l_c + r * wrap;
