@@ -1,0 +1,65 @@
+#pragma once
+// cdpr-control: the real-time loop of a cell. It reacts to every DriveState, runs the cell's
+// ControlCycle (cdpr/control/control_cycle.hpp) with the latest PlatformSetpoint, CableTension and
+// PayloadEstimate, and answers with DriveCommand{cycle} and ControlStatus.
+//
+// Behaviour (architecture.md, safety model):
+//  - Start: the pose is found by forward kinematics from the encoders and held; the cycle is reset
+//    from the measured state (bumpless: the holding torque comes from the measured tensions).
+//  - A PlatformSetpoint older than 5 drive cycles (or none yet) is stale: control holds the last
+//    setpoint pose (or the start pose) at rest, and says so once in the log.
+//  - PC3: a PayloadEstimate that stops arriving leaves the last valid estimate in use (ControlCycle).
+//  - Drives: enable = true while the SafetyState (once seen) is NORMAL or STOPPING. After an STO the
+//    drives need an enable edge: control sends enable = false once, resets the cycle from the
+//    measured state and re-enables when safety allows (immediately when no safety service was seen).
+//
+// Lifecycle on ServiceStatus: READY until the first DriveState, ACTIVE while answering, STOPPING on
+// SIGINT/SIGTERM, FINISHED.
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "cdpr/control/control_cycle.hpp"
+#include "cdpr/runtime/service/service_options.hpp"
+
+namespace cdpr::control_service {
+
+struct ControlServiceOptions {
+  runtime::ServiceOptions service;
+  std::optional<std::string> architecture;  // PC1|PC2|PC2+|PC3|PCE|TC1|TC2 (default: the cell's)
+  std::optional<std::string> controller;    // PD|SML
+  std::optional<std::string> tda;           // barycenter|sotda|closed-form|...
+  std::optional<double> nu;                 // SOTDA intermediate solution
+  std::optional<double> known_mass;         // [kg] total moving mass for PC2+ / PCE / TC1 / TC2
+  std::string calibration_file;             // calibration file (pre-tensions, home angles)
+};
+
+// Adds --cell --domain --partition --log-level --log-file and the control overrides.
+void add_control_options(CLI::App& app, ControlServiceOptions& options);
+
+// The ControlCycleOptions of the command-line overrides on top of `cell`; throws
+// std::invalid_argument naming the option and the value.
+[[nodiscard]] ControlCycleOptions cycle_options(const ControlServiceOptions& options, const CellModel& cell);
+
+// Checks the override spellings without a cell (for usage errors before anything starts).
+void validate_overrides(const ControlServiceOptions& options);
+
+class ControlService {
+ public:
+  explicit ControlService(ControlServiceOptions options);
+  ~ControlService();
+  ControlService(const ControlService&) = delete;
+  ControlService& operator=(const ControlService&) = delete;
+
+  // Runs until SIGINT/SIGTERM; returns the process exit code.
+  int run();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cdpr::control_service

@@ -1,0 +1,350 @@
+#include "cdpr/control_service/control_service.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <Eigen/Geometry>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "cdpr/estimation/forward_kinematics.hpp"
+#include "cdpr/model/winch_kinematics.hpp"
+#include "cdpr/runtime/config/calibration_file.hpp"
+#include "cdpr/runtime/config/cell_loader.hpp"
+#include "cdpr/runtime/dds/owned_sample.hpp"
+#include "cdpr/runtime/dds/waitset.hpp"
+#include "cdpr/runtime/service/monotonic_clock.hpp"
+#include "cdpr/runtime/service/service_host.hpp"
+
+namespace cdpr::control_service {
+
+namespace dds = runtime::dds;
+
+namespace {
+
+constexpr dds::WaitSet::Token kStateToken = 1;
+constexpr dds::WaitSet::Token kStopToken = 2;
+constexpr std::uint64_t kSetpointStaleCycles = 5;  // architecture.md: PlatformSetpoint deadline
+
+Architecture parse_architecture(const std::string& text) {
+  if (text == "PC1") return Architecture::kPC1;
+  if (text == "PC2") return Architecture::kPC2;
+  if (text == "PC2+" || text == "PC2_PLUS") return Architecture::kPC2Plus;
+  if (text == "PC3") return Architecture::kPC3;
+  if (text == "PCE") return Architecture::kPCE;
+  if (text == "TC1") return Architecture::kTC1;
+  if (text == "TC2") return Architecture::kTC2;
+  throw std::invalid_argument("--architecture: '" + text + "', expected PC1, PC2, PC2+, PC3, PCE, TC1 or TC2");
+}
+
+ControllerKind parse_controller(const std::string& text) {
+  if (text == "PD") return ControllerKind::kPD;
+  if (text == "SML") return ControllerKind::kSML;
+  throw std::invalid_argument("--controller: '" + text + "', expected PD or SML");
+}
+
+TdaMethod parse_tda(const std::string& text) {
+  if (text == "pinv") return TdaMethod::kPseudoInverse;
+  if (text == "closed-form") return TdaMethod::kClosedForm;
+  if (text == "closed-form-improved") return TdaMethod::kClosedFormImproved;
+  if (text == "barycenter") return TdaMethod::kBarycenter;
+  if (text == "sotda") return TdaMethod::kStiffnessOriented;
+  throw std::invalid_argument("--tda: '" + text +
+                              "', expected barycenter, sotda, closed-form, closed-form-improved or pinv");
+}
+
+Pose pose_of(const cdpr_PlatformSetpoint& s) {
+  Pose pose;
+  pose.position = Vec3(s.position[0], s.position[1], s.position[2]);
+  const Eigen::Quaterniond q(s.orientation[0], s.orientation[1], s.orientation[2], s.orientation[3]);
+  pose.rotation = q.normalized().toRotationMatrix();
+  return pose;
+}
+
+Twist twist_of(const double (&v)[6]) { return Eigen::Map<const Twist>(v); }
+
+}  // namespace
+
+void add_control_options(CLI::App& app, ControlServiceOptions& options) {
+  runtime::add_service_options(app, options.service);
+  app.add_option("--architecture", options.architecture, "PC1|PC2|PC2+|PC3|PCE|TC1|TC2 (default: the cell's)");
+  app.add_option("--controller", options.controller, "PD|SML (default: the cell's)");
+  app.add_option("--tda", options.tda, "barycenter|sotda|closed-form|closed-form-improved|pinv (TC1, TC2)");
+  app.add_option("--nu", options.nu, "SOTDA intermediate solution nu in [0, 1)");
+  app.add_option("--known-mass", options.known_mass, "[kg] total moving mass known to PC2+, PCE, TC1, TC2");
+  app.add_option("--calibration", options.calibration_file, "calibration file (pre-tensions, home motor angles)");
+}
+
+void validate_overrides(const ControlServiceOptions& options) {
+  if (options.architecture) (void)parse_architecture(*options.architecture);
+  if (options.controller) (void)parse_controller(*options.controller);
+  if (options.tda) (void)parse_tda(*options.tda);
+  if (options.nu && !(*options.nu >= 0.0 && *options.nu < 1.0)) {
+    throw std::invalid_argument("--nu: " + std::to_string(*options.nu) + ", expected 0 <= nu < 1");
+  }
+  if (options.known_mass && !(*options.known_mass > 0.0)) {
+    throw std::invalid_argument("--known-mass: " + std::to_string(*options.known_mass) + " kg, expected > 0");
+  }
+}
+
+ControlCycleOptions cycle_options(const ControlServiceOptions& options, const CellModel& cell) {
+  validate_overrides(options);
+  ControlCycleOptions out;
+  if (options.architecture) out.architecture = parse_architecture(*options.architecture);
+  if (options.controller) out.controller = parse_controller(*options.controller);
+  if (options.tda || options.nu) {
+    TdaSettings tda = cell.control.tda;
+    if (options.tda) tda.method = parse_tda(*options.tda);
+    if (options.nu) tda.nu = *options.nu;
+    out.tda = tda;
+  }
+  return out;
+}
+
+struct ControlService::Impl {
+  explicit Impl(ControlServiceOptions opts);
+  int run();
+  void on_state(const cdpr_DriveState& state);
+  void take_side_topics();
+  void start_from(const cdpr_DriveState& state);
+  void publish_status(const ControlOutput& out, std::int64_t compute_ns);
+
+  ControlServiceOptions options;
+  CellModel cell;
+  ControlCycle cycle;
+  ForwardKinematics fk;
+  runtime::ServiceHost host;
+  dds::Reader<cdpr_DriveState> state_reader;
+  dds::Reader<cdpr_PlatformSetpoint> setpoint_reader;
+  dds::Reader<cdpr_CableTension> tension_reader;
+  dds::Reader<cdpr_PayloadEstimate> payload_reader;
+  dds::Reader<cdpr_SafetyState> safety_reader;
+  dds::Reader<cdpr_IoState> io_reader;
+  dds::Writer<cdpr_DriveCommand> command_writer;
+  dds::Writer<cdpr_ControlStatus> status_writer;
+  dds::WaitSet waitset;
+  std::chrono::nanoseconds period;
+
+  // Latest inputs.
+  cdpr_DriveState state{};
+  cdpr_PlatformSetpoint setpoint{};
+  bool have_setpoint = false;
+  cdpr_CableTension tension{};
+  bool have_tension = false;
+  cdpr_PayloadEstimate payload{};
+  bool have_payload = false;
+  dds::OwnedSample<cdpr_SafetyState> safety;
+  bool have_safety = false;
+
+  // Loop state.
+  bool started = false;
+  bool stale_reported = false;
+  bool sent_disable_after_sto = false;
+  Pose hold_pose;
+  ControlInput input;
+  ControlOutput output;
+  cdpr_DriveCommand command{};
+  cdpr_ControlStatus status{};
+};
+
+ControlService::Impl::Impl(ControlServiceOptions opts)
+    : options(std::move(opts)),
+      cell([&] {
+        CellModel c = runtime::load_cell(options.service.cell_file);
+        if (!options.calibration_file.empty()) runtime::load_calibration(options.calibration_file, c);
+        return c;
+      }()),
+      cycle(cell, cycle_options(options, cell)),
+      fk(cell),
+      host(runtime::ServiceHostSettings{.name = "control", .options = options.service, .cell_name = cell.name,
+                                        .rate_hz = cell.control.rate}),
+      state_reader(host.make_reader<cdpr_DriveState>()),
+      setpoint_reader(host.make_reader<cdpr_PlatformSetpoint>()),
+      tension_reader(host.make_reader<cdpr_CableTension>()),
+      payload_reader(host.make_reader<cdpr_PayloadEstimate>()),
+      safety_reader(host.make_reader<cdpr_SafetyState>()),
+      io_reader(host.make_reader<cdpr_IoState>()),
+      command_writer(host.make_writer<cdpr_DriveCommand>()),
+      status_writer(host.make_writer<cdpr_ControlStatus>()),
+      waitset(host.participant()),
+      period(std::chrono::nanoseconds(std::llround(1e9 / cell.control.rate))) {
+  waitset.attach(state_reader, kStateToken);
+  waitset.attach(host.stop_guard(), kStopToken);
+  if (options.known_mass) {
+    MassProperties body = cell.platform;
+    body.inertia_at_com *= *options.known_mass / body.mass;
+    body.mass = *options.known_mass;
+    input.known_mass = body;
+  }
+  spdlog::info("control: cell {} at {} Hz, {}-{}, IGM {}", cell.name, cell.control.rate,
+               architecture_name(cycle.architecture()),
+               cycle.controller() == ControllerKind::kPD ? "PD" : "SML",
+               cycle.kinematic_model() == KinematicModel::kPulleys ? "pulleys" : "points");
+}
+
+void ControlService::Impl::take_side_topics() {
+  cdpr_PlatformSetpoint s{};
+  if (setpoint_reader.take_latest(s).count > 0) {
+    setpoint = s;
+    have_setpoint = true;
+  }
+  cdpr_CableTension t{};
+  if (tension_reader.take_latest(t).count > 0) {
+    tension = t;
+    have_tension = true;
+  }
+  cdpr_PayloadEstimate p{};
+  if (payload_reader.take_latest(p).count > 0) {
+    payload = p;
+    have_payload = true;
+  }
+  if (safety_reader.take_latest(safety).count > 0) have_safety = true;
+  // The water jet's reaction is a known external wrench while the jet is on (ROWC).
+  cdpr_IoState io{};
+  if (io_reader.take_latest(io).count > 0) {
+    input.external_wrench = io.water_jet_on && cell.water_jet.present ? cell.water_jet.reaction : Wrench::Zero();
+  }
+}
+
+void ControlService::Impl::start_from(const cdpr_DriveState& s) {
+  // Where the platform is: forward kinematics from the encoders, from the home pose.
+  const CableVector q = Eigen::Map<const CableVector>(s.q);
+  ForwardKinematicsInput fk_in;
+  fk_in.lengths = lengths_from_motor_angles(cell, q, cycle.home_lengths());
+  if (have_tension) fk_in.tensions = Eigen::Map<const CableVector>(tension.t);
+  fk_in.guess = cell.home;
+  ForwardKinematicsOutput fk_out;
+  fk.reset();
+  const ForwardKinematicsStatus fk_status = fk.solve(fk_in, fk_out);
+  hold_pose = fk_out.pose;
+  if (fk_status != ForwardKinematicsStatus::kConverged && fk_status != ForwardKinematicsStatus::kConvergedSlackExcluded) {
+    spdlog::warn("control: forward kinematics did not converge at start (residual {:.2e} m); holding its best pose",
+                 fk_out.residual);
+  }
+  input.cycle = s.cycle;
+  input.q = q;
+  input.qdot = Eigen::Map<const CableVector>(s.qdot);
+  input.setpoint_pose = hold_pose;
+  input.setpoint_twist.setZero();
+  input.setpoint_acceleration.setZero();
+  if (have_tension) {
+    input.measured_tensions = Eigen::Map<const CableVector>(tension.t);
+  } else {
+    input.measured_tensions.reset();
+  }
+  cycle.reset(input);
+  started = true;
+  stale_reported = false;
+  const Vec3 p = hold_pose.position;
+  spdlog::info("control: started at cycle {}, holding ({:.4f}, {:.4f}, {:.4f}) m", s.cycle, p.x(), p.y(), p.z());
+}
+
+void ControlService::Impl::on_state(const cdpr_DriveState& s) {
+  const std::int64_t t0 = runtime::monotonic_now_ns();
+  take_side_topics();
+  const bool safety_allows =
+      !have_safety || safety->state == cdpr_SAFETY_NORMAL || safety->state == cdpr_SAFETY_STOPPING;
+
+  // After an STO the drives need an enable edge; restart bumplessly from the measured state.
+  if (s.sto) {
+    command.cycle = s.cycle;
+    // First answer to an STO: enable = false (the edge the drives need); then enable again as soon
+    // as safety allows, the drives leave STO and the next cycle restarts from the measured state.
+    command.enable = sent_disable_after_sto && safety_allows;
+    sent_disable_after_sto = true;
+    for (double& tau : command.torque) tau = 0.0;
+    (void)command_writer.write(command);
+    started = false;
+    return;
+  }
+  sent_disable_after_sto = false;
+  if (!started) start_from(s);
+
+  input.cycle = s.cycle;
+  input.q = Eigen::Map<const CableVector>(s.q);
+  input.qdot = Eigen::Map<const CableVector>(s.qdot);
+  if (have_tension && s.cycle - tension.cycle <= kSetpointStaleCycles) {
+    input.measured_tensions = Eigen::Map<const CableVector>(tension.t);
+  } else {
+    input.measured_tensions.reset();
+  }
+  const bool fresh = have_setpoint && s.cycle >= setpoint.cycle
+                         ? s.cycle - setpoint.cycle <= kSetpointStaleCycles
+                         : have_setpoint;
+  if (fresh) {
+    input.setpoint_pose = pose_of(setpoint);
+    input.setpoint_twist = twist_of(setpoint.twist);
+    input.setpoint_acceleration = twist_of(setpoint.acceleration);
+    hold_pose = input.setpoint_pose;
+    stale_reported = false;
+  } else {
+    if (have_setpoint && !stale_reported) {
+      spdlog::warn("control: PlatformSetpoint stale (last for cycle {}, now {}): holding the last setpoint pose",
+                   setpoint.cycle, s.cycle);
+      stale_reported = true;
+    }
+    input.setpoint_pose = hold_pose;
+    input.setpoint_twist.setZero();
+    input.setpoint_acceleration.setZero();
+  }
+  if (have_payload) {
+    input.payload = PayloadState{payload.mass, Vec3(payload.center_of_mass[0], payload.center_of_mass[1],
+                                                    payload.center_of_mass[2]),
+                                 static_cast<bool>(payload.valid)};
+  }
+  (void)cycle.update(input, output);
+
+  command.cycle = s.cycle;
+  command.enable = safety_allows;
+  for (int i = 0; i < kCableCount; ++i) command.torque[i] = safety_allows ? output.tau(i) : 0.0;
+  (void)command_writer.write(command);
+  const std::int64_t compute_ns = runtime::monotonic_now_ns() - t0;
+  host.statistics().record_against(std::chrono::nanoseconds(compute_ns), period);
+  host.set_last_cycle(s.cycle);
+  publish_status(output, compute_ns);
+}
+
+void ControlService::Impl::publish_status(const ControlOutput& out, std::int64_t compute_ns) {
+  status.cycle = out.cycle;
+  for (int i = 0; i < kCableCount; ++i) {
+    status.e_q[i] = out.e_q(i);
+    status.tau_c[i] = out.tau_c(i);
+    status.tau_da[i] = out.tau_da(i);
+    status.tau_fc[i] = out.tau_fc(i);
+    status.tau[i] = out.tau(i);
+    status.delta_q_e[i] = out.delta_q_E(i);
+    status.alpha[i] = out.controller == ControllerKind::kSML ? out.alpha(i) : 0.0;
+    status.t_desired[i] = out.t_desired(i);
+  }
+  status.tda_feasible = !out.tda_used || out.status != ControlStatus::kTdaInfeasible;
+  status.tda_polygon_area = out.tda_used && out.tda.polygon_valid ? out.tda.polygon.area : 0.0;
+  status.lambda[0] = out.tda_used ? out.tda.lambda(0) : 0.0;
+  status.lambda[1] = out.tda_used ? out.tda.lambda(1) : 0.0;
+  status.compute_time_ns = compute_ns;
+  (void)status_writer.write(status);
+}
+
+int ControlService::Impl::run() {
+  host.set_state(runtime::LifecycleState::ready);
+  std::array<dds::WaitSet::Token, 2> fired{};
+  bool active = false;
+  while (!host.stop_requested()) {
+    (void)waitset.wait(std::chrono::milliseconds(100), fired);
+    cdpr_DriveState s{};
+    if (state_reader.take_latest(s).count == 0) continue;
+    on_state(s);
+    if (!active) {
+      host.set_state(runtime::LifecycleState::active);
+      active = true;
+    }
+  }
+  host.set_state(runtime::LifecycleState::stopping);
+  return host.finish();
+}
+
+ControlService::ControlService(ControlServiceOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
+ControlService::~ControlService() = default;
+int ControlService::run() { return impl_->run(); }
+
+}  // namespace cdpr::control_service
