@@ -13,9 +13,15 @@ packages=(
   libboost-dev
   libpng-dev
   openssl iproute2 procps
+  clang libclang-rt-14-dev
 )
 if [[ "${CDPR_WITH_BROWSER:-1}" == "1" ]]; then
   packages+=(chromium)
+fi
+# docker-compose (v1, Python): only `docker-compose config` for tests/deploy (no Docker daemon
+# needed; its recommended docker.io is not installed). The image (deploy/Dockerfile) skips it.
+if [[ "${CDPR_WITH_COMPOSE:-1}" == "1" ]]; then
+  packages+=(docker-compose)
 fi
 
 missing=()

@@ -6,7 +6,14 @@ cdpr_library(gateway SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/src INCLUDE_DIR ${CM
 # Beast's string_view is std::string_view everywhere the gateway (and its tests) use Beast.
 target_compile_definitions(cdpr_gateway PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW)
 
-cdpr_executable(cdpr-gateway SOURCES app/main.cpp DEPS cdpr::gateway)
+# The DDS bridge (gateway/dds) when the runtime's DDS layer is built; else the gateway has no cell.
+if(TARGET cdpr::runtime_service AND TARGET cdpr::core_trajectory)
+  add_subdirectory(dds)
+  cdpr_executable(cdpr-gateway SOURCES app/main.cpp DEPS cdpr::gateway_dds)
+  target_compile_definitions(cdpr-gateway PRIVATE CDPR_GATEWAY_WITH_DDS)
+else()
+  cdpr_executable(cdpr-gateway SOURCES app/main.cpp DEPS cdpr::gateway)
+endif()
 install(TARGETS cdpr-gateway RUNTIME DESTINATION bin)
 
 if(BUILD_TESTING)

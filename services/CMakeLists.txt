@@ -1,5 +1,5 @@
 add_subdirectory(core)
 add_subdirectory(runtime)
-foreach(service sim control trajectory estimation safety tools)
+foreach(service sim control trajectory estimation safety recorder launcher tools)
   cdpr_add_subdirectory_if_present(${service})
 endforeach()

@@ -23,6 +23,11 @@ constexpr const char* tokens_environment_variable = "CDPR_GATEWAY_TOKENS";
 } // namespace
 
 int run_gateway_app(int argc, char** argv, const CellBridgeFactory& make_bridge) {
+  return run_gateway_app(argc, argv,
+                         GatewayAppHooks{{}, [&make_bridge](const GatewayOptions& /*options*/) { return make_bridge(); }});
+}
+
+int run_gateway_app(int argc, char** argv, const GatewayAppHooks& hooks) {
   CLI::App app{"cdpr-gateway: HMI files over HTTP and the Foxglove WebSocket protocol on one port"};
   GatewayOptions options;
   std::string hmi_dir;
@@ -47,6 +52,9 @@ int run_gateway_app(int argc, char** argv, const CellBridgeFactory& make_bridge)
   app.add_option("--io-threads", options.io_threads, "network threads")->check(CLI::Range(1, 16))->capture_default_str();
   app.add_option("--max-clients", options.limits.max_clients, "WebSocket clients at most")->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
+  if (hooks.add_options) {
+    hooks.add_options(app);
+  }
   CLI11_PARSE(app, argc, argv);
 
   spdlog::set_level(spdlog::level::from_str(log_level));
@@ -67,7 +75,8 @@ int run_gateway_app(int argc, char** argv, const CellBridgeFactory& make_bridge)
       spdlog::warn("no tokens and anonymous viewers refused: every WebSocket client will be refused");
     }
 
-    auto bridge = make_bridge();
+    validate(options);
+    auto bridge = hooks.make_bridge(options);
     GatewayServer server(options, std::move(tokens), *bridge);
     std::signal(SIGINT, request_stop);
     std::signal(SIGTERM, request_stop);

@@ -46,3 +46,31 @@ if(CDPR_NODE_EXECUTABLE)
     LABELS gateway TIMEOUT 90 SKIP_RETURN_CODE 77
     ENVIRONMENT "CDPR_GATEWAY_TEST_SERVER=$<TARGET_FILE:cdpr-gateway-test-server>;CDPR_GOLDEN_DIR=${golden_dir}")
 endif()
+
+# The DDS bridge (gateway/dds):
+#   gateway_dds_unit_tests         snapshot assembly, geometry and path messages (no processes)
+#   gateway_dds_integration_tests  cdpr-sim + cdpr-control + cdpr-gateway --cell as processes, a
+#                                  WebSocket client and a DDS probe (needs the integration harness)
+if(TARGET cdpr::gateway_dds)
+  file(GLOB dds_unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dds/*_unit_test.cpp)
+  if(dds_unit_sources)
+    add_executable(gateway_dds_unit_tests ${dds_unit_sources})
+    target_link_libraries(gateway_dds_unit_tests PRIVATE cdpr::gateway_dds cdpr_test_support GTest::gtest_main)
+    cdpr_target_warnings(gateway_dds_unit_tests)
+    gtest_discover_tests(gateway_dds_unit_tests TEST_PREFIX "gateway_dds_unit." PROPERTIES LABELS gateway TIMEOUT 60
+                         DISCOVERY_TIMEOUT 60)
+  endif()
+  # cdpr_integration_support is defined later (tests/integration/support) under these conditions.
+  file(GLOB dds_integration_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dds/*_integration_test.cpp)
+  if(dds_integration_sources AND TARGET cdpr::runtime_launch AND TARGET cdpr::sim_service AND TARGET cdpr-control)
+    add_executable(gateway_dds_integration_tests ${dds_integration_sources})
+    target_link_libraries(gateway_dds_integration_tests PRIVATE cdpr_integration_support cdpr_gateway_test_support
+                          cdpr_test_support GTest::gtest_main)
+    target_compile_definitions(gateway_dds_integration_tests PRIVATE
+                               CDPR_GATEWAY_EXECUTABLE="$<TARGET_FILE:cdpr-gateway>")
+    add_dependencies(gateway_dds_integration_tests cdpr-gateway cdpr-sim cdpr-control)
+    cdpr_target_warnings(gateway_dds_integration_tests)
+    gtest_discover_tests(gateway_dds_integration_tests TEST_PREFIX "gateway_dds." PROPERTIES LABELS "gateway;integration"
+                         TIMEOUT 180 DISCOVERY_TIMEOUT 60)
+  endif()
+endif()

@@ -162,6 +162,15 @@ function start(token: string | null): void {
       scene.setProgramPath([]);
     }
   };
+  // The gateway's planned path of the loaded program replaces the local G-code preview.
+  state.on("program", () => {
+    const planned = state.program?.planned_path ?? [];
+    if (planned.length >= 2) {
+      scene.setProgramPath(
+        planned.filter((p) => p.position !== null).map((p) => ({ x: p.position!.x, y: p.position!.y, z: p.position!.z, line: p.line, rapid: false })),
+      );
+    }
+  });
 
   // Roles -----------------------------------------------------------------------------------
   const applyPermissions = () => {

@@ -17,3 +17,13 @@ add_custom_command(OUTPUT ${descriptor_set}
   DEPENDS ${proto_files} VERBATIM)
 add_custom_target(cdpr_proto_descriptor ALL DEPENDS ${descriptor_set})
 set(CDPR_PROTO_DESCRIPTOR_SET ${descriptor_set} CACHE INTERNAL "FileDescriptorSet of idl/proto")
+
+# cell.proto with its comments (SourceCodeInfo), for `cdpr cell-reference` (the cell file reference
+# in docs/cell-file.md is generated from it; tests/cli checks the checked-in copy is current).
+set(cell_docs_set ${CMAKE_CURRENT_BINARY_DIR}/cell_docs.fds)
+add_custom_command(OUTPUT ${cell_docs_set}
+  COMMAND protobuf::protoc --include_source_info --descriptor_set_out=${cell_docs_set}
+          -I ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/cell.proto
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cell.proto VERBATIM)
+add_custom_target(cdpr_cell_docs_descriptor ALL DEPENDS ${cell_docs_set})
+set(CDPR_CELL_DOCS_DESCRIPTOR ${cell_docs_set} CACHE INTERNAL "cell.proto with comments")

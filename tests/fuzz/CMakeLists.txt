@@ -23,4 +23,11 @@ else()
   target_compile_definitions(fuzz_gcode PRIVATE CDPR_FUZZ_REPLAY_MAIN)
   add_test(NAME fuzz_gcode COMMAND fuzz_gcode ${corpus})
   set_tests_properties(fuzz_gcode PROPERTIES LABELS fuzz TIMEOUT 120)
+  # A real libFuzzer run as well: a clang-built tree of the harness and the libraries.
+  find_program(CDPR_CLANGXX clang++)
+  if(CDPR_CLANGXX)
+    add_test(NAME fuzz_gcode_libfuzzer
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_libfuzzer.sh ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR} ${CDPR_FUZZ_SECONDS})
+    set_tests_properties(fuzz_gcode_libfuzzer PROPERTIES LABELS fuzz TIMEOUT 2400)
+  endif()
 endif()

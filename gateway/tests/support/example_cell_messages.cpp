@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
 
 namespace cdpr::gateway::testing {
 namespace {
@@ -65,6 +66,9 @@ hmi::CellSnapshot example_snapshot(std::uint64_t cycle, std::size_t plate_count)
     cable->set_swivel_angle(std::atan2(dy, dx));
     cable->set_tension_measured(true);
     cable->set_length(length);
+    // Tangent point: 4 cm from the exit point towards the platform; anchor near the platform centre.
+    set_vector(cable->mutable_tangent_point(), ex + 0.04 * dx / length, ey + 0.04 * dy / length, ez + 0.04 * dz / length);
+    set_vector(cable->mutable_anchor_point(), px + (ex > 0 ? 0.2 : -0.2), py + (ey > 0 ? 0.15 : -0.15), pz + 0.1);
   }
   for (std::uint32_t i = 0; i < 4; ++i) {
     auto* magnet = snapshot.add_magnets();
@@ -84,6 +88,9 @@ hmi::CellSnapshot example_snapshot(std::uint64_t cycle, std::size_t plate_count)
     set_vector(plate->mutable_size(), 0.6, 0.4, 0.01);
     plate->set_mass(i % 2 == 0 ? 18.8 : 3.2);
     plate->set_attached(i == 0);
+    std::string name = std::to_string(7 + i);
+    name.insert(name.begin(), 'M'); // (not "M" + ...: GCC 12 -Wrestrict false positive at -O3)
+    plate->set_name(name);
   }
   auto* payload = snapshot.mutable_payload();
   payload->set_mass(18.6);
@@ -111,6 +118,7 @@ hmi::CellSnapshot example_snapshot(std::uint64_t cycle, std::size_t plate_count)
   snapshot.mutable_io()->set_water_jet_on(false);
   snapshot.mutable_io()->set_tool_axis_deployed(false);
   snapshot.set_simulated(true);
+  snapshot.set_pose_source(hmi::POSE_SOURCE_ESTIMATE);
   return snapshot;
 }
 
@@ -142,6 +150,13 @@ hmi::CellGeometry example_geometry() {
   geometry.mutable_camera()->set_height(720);
   geometry.set_magnet_count(4);
   set_vector(geometry.mutable_platform_size(), 0.5, 0.4, 0.2);
+  for (std::uint32_t i = 0; i < 4; ++i) {
+    auto* magnet = geometry.add_magnets();
+    magnet->set_index(i);
+    set_vector(magnet->mutable_position(), i % 2 == 0 ? 0.15 : -0.15, i < 2 ? 0.1 : -0.1, -0.1);
+    magnet->set_radius(0.05);
+    magnet->set_capacity(150.0);
+  }
   return geometry;
 }
 
@@ -153,6 +168,13 @@ hmi::ProgramText example_program() {
   program.set_builtin(true);
   program.add_builtin_names("pick_and_place");
   program.add_builtin_names("square");
+  const double path[4][3] = {{0.0, 0.0, 1.0}, {0.25, 0.1, 1.0}, {0.5, 0.2, 1.0}, {0.5, 0.2, 0.8}};
+  for (std::size_t i = 0; i < 4; ++i) {
+    auto* point = program.add_planned_path();
+    set_vector(point->mutable_position(), path[i][0], path[i][1], path[i][2]);
+    point->set_line(i == 0 ? 2U : 4U);
+  }
+  program.set_planned_duration(12.5);
   return program;
 }
 
@@ -167,6 +189,9 @@ hmi::PartEvent example_part_event(std::uint32_t plate_id) {
   event.set_program_name("pick_and_place");
   event.set_program_line(3);
   event.set_operator_name("alice");
+  std::string plate_name = std::to_string(plate_id);
+  plate_name.insert(plate_name.begin(), 'M');
+  event.set_plate_name(plate_name);
   return event;
 }
 

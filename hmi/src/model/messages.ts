@@ -32,6 +32,8 @@ export interface CableState {
   swivel_angle: number; // [rad]
   tension_measured: boolean;
   length: number; // [m]
+  tangent_point?: Vector3 | null; // [m] base frame: where the cable leaves the pulley (IGM II); null when unknown
+  anchor_point?: Vector3 | null; // [m] base frame: platform anchor at the displayed pose
 }
 
 export interface MagnetState {
@@ -49,6 +51,7 @@ export interface Plate {
   size: Vector3 | null; // [m]
   mass: number; // [kg]
   attached: boolean;
+  name?: string; // plate name of the cell file (e.g. "M2")
 }
 
 export interface PayloadState {
@@ -98,6 +101,7 @@ export interface MotionStatus {
   running_line: number;
   progress: number;
   error: ProgramError | null;
+  target?: Pose | null; // move-to / home target while moving there
 }
 
 export interface ControlFigures {
@@ -118,6 +122,8 @@ export interface IoStatus {
   tool_axis_deployed: boolean;
 }
 
+export type PoseSource = "POSE_SOURCE_UNKNOWN" | "POSE_SOURCE_ESTIMATE" | "POSE_SOURCE_SETPOINT";
+
 export interface CellSnapshot {
   stamp_ns: number;
   cycle: number;
@@ -133,6 +139,7 @@ export interface CellSnapshot {
   teleop: TeleopStatus | null;
   io: IoStatus | null;
   simulated: boolean;
+  pose_source?: PoseSource; // what pose_estimate is (the setpoint stands in without an estimate)
 }
 
 export interface CableGeometry {
@@ -167,6 +174,14 @@ export interface CellGeometry {
   camera: CameraInfo | null;
   magnet_count: number;
   platform_size: Vector3 | null;
+  magnets?: MagnetGeometry[]; // where the magnets sit (empty from older gateways)
+}
+
+export interface MagnetGeometry {
+  index: number;
+  position: Vector3 | null; // [m] magnet face centre, platform frame
+  radius: number; // [m]
+  capacity: number; // [kg]
 }
 
 export interface ProgramText {
@@ -175,6 +190,8 @@ export interface ProgramText {
   text: string;
   builtin: boolean;
   builtin_names: string[];
+  planned_path?: { position: Vector3 | null; line: number }[]; // planned by the gateway; empty if not
+  planned_duration?: number; // [s]
 }
 
 export type PartEventKind =
@@ -194,6 +211,7 @@ export interface PartEvent {
   program_name: string;
   program_line: number;
   operator_name: string;
+  plate_name?: string;
 }
 
 export interface SessionState {

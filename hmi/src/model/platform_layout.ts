@@ -1,7 +1,7 @@
 // Where things sit on the platform, in the platform frame F_p [m].
 //
-// CellGeometry gives the platform bounding box and the magnet count but not where the magnets are:
-// until it does, the HMI lays them out on the bottom face, one in the centre when the count is odd
+// CellGeometry gives the platform bounding box and, from gateways with the DDS bridge, where the
+// magnets are (magnetPlacements). Without that list the HMI lays them out on the bottom face, one in the centre when the count is odd
 // and the others on a circle (ROMP: 5 magnets = centre + 4 on the diagonals).
 import type { Vector3 as Vec } from "./messages";
 
@@ -39,6 +39,22 @@ export function magnetLayout(count: number, platformSize: Vec): MagnetPlacement[
     magnet.centre.y = Math.max(-platformSize.y / 2 + radius, Math.min(platformSize.y / 2 - radius, magnet.centre.y));
   }
   return result;
+}
+
+/** The magnets of the geometry message when it lists them, else the default layout. */
+export function magnetPlacements(
+  geometry: { magnet_count: number; magnets?: { position: Vec | null; radius: number }[] },
+  platformSize: Vec,
+): MagnetPlacement[] {
+  const listed = geometry.magnets ?? [];
+  if (listed.length > 0 && listed.every((m) => m.position !== null)) {
+    const fallback = magnetLayout(listed.length, platformSize);
+    return listed.map((m, i) => ({
+      centre: { ...(m.position as Vec) },
+      radius: m.radius > 0 ? m.radius : (fallback[i]?.radius ?? 0.05),
+    }));
+  }
+  return magnetLayout(geometry.magnet_count, platformSize);
 }
 
 /** Platform box: the advertised size, else the bounding box of the cable anchors, else a default. */

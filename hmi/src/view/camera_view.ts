@@ -9,7 +9,7 @@ import { Matrix4, PerspectiveCamera, Quaternion, Vector3, WebGLRenderer } from "
 
 import type { CameraInfo, CellGeometry, CellSnapshot } from "../model/messages";
 import { categoryColour } from "../model/labels";
-import { magnetLayout, platformSizeFrom } from "../model/platform_layout";
+import { magnetPlacements, platformSizeFrom } from "../model/platform_layout";
 import { poseMatrix, toVector } from "../model/pose_math";
 import { colourCss } from "../model/tension";
 import { MAGNET_OFF_COLOUR, MAGNET_ON_COLOUR, SCENE_BACKGROUND, type CellScene } from "./cell_scene";
@@ -234,7 +234,7 @@ export class OnboardCameraView {
 
     // Magnet footprints: each magnet's circle dropped onto the surface below it.
     const states = snapshot?.magnets ?? [];
-    magnetLayout(geometry.magnet_count, size).forEach((placement, i) => {
+    magnetPlacements(geometry, size).forEach((placement, i) => {
       const centre = toVector(placement.centre).applyMatrix4(platform);
       const surface = this.surfaceBelow(centre);
       const ring: { x: number; y: number }[] = [];

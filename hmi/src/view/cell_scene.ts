@@ -38,7 +38,7 @@ import { LineSegmentsGeometry } from "three/examples/jsm/lines/LineSegmentsGeome
 import type { CellGeometry, CellSnapshot, Plate } from "../model/messages";
 import { categoryColour } from "../model/labels";
 import type { PathPoint } from "../model/gcode_path";
-import { magnetLayout, platformSizeFrom } from "../model/platform_layout";
+import { magnetPlacements, platformSizeFrom } from "../model/platform_layout";
 import {
   cableTangentPoint,
   poseMatrix,
@@ -46,7 +46,7 @@ import {
   toQuaternion,
   toVector,
 } from "../model/pose_math";
-import { tensionColour } from "../model/tension";
+import { tensionColour, tensionLevel } from "../model/tension";
 
 /** Objects on this layer are seen by the 3D view only, not by the onboard camera. */
 export const PLATFORM_LAYER = 1;
@@ -372,7 +372,7 @@ export class CellScene {
     const axes = new AxesHelper(Math.max(size.x, size.y) * 0.6);
     axes.layers.set(PLATFORM_LAYER);
     body.add(axes);
-    for (const placement of magnetLayout(geometry.magnet_count, size)) {
+    for (const placement of magnetPlacements(geometry, size)) {
       const magnet = new Mesh(
         new CylinderGeometry(placement.radius, placement.radius, 0.04, 24),
         new MeshStandardMaterial({ color: MAGNET_OFF_COLOUR, emissive: 0x000000 }),
@@ -437,6 +437,7 @@ export class CellScene {
     const positions: number[] = [];
     const colours: number[] = [];
     const colour = new Color();
+    const levels: string[] = [];
     this.pulleys.forEach((pulley, i) => {
       const anchor = (this.anchors[i] ?? new Vector3()).clone().applyMatrix4(platform);
       const state = snapshot?.cables[i];
@@ -445,14 +446,22 @@ export class CellScene {
           ? state.swivel_angle
           : swivelAngleTowards(pulley.exit, pulley.axis, anchor);
       pulley.wheel.rotation.z = swivel;
-      const tangent = cableTangentPoint(pulley.exit, pulley.axis, swivel, pulley.radius, anchor);
+      // The gateway's IGM II tangent point when it sends one (same model as control), else our own.
+      const tangent =
+        state?.tangent_point && snapshot?.cables.length === this.pulleys.length
+          ? toVector(state.tangent_point)
+          : cableTangentPoint(pulley.exit, pulley.axis, swivel, pulley.radius, anchor);
       positions.push(tangent.x, tangent.y, tangent.z, anchor.x, anchor.y, anchor.z);
       const cable = geometry?.cables[i];
       const min = state && state.tension_max > state.tension_min ? state.tension_min : (cable?.tension_min ?? NaN);
       const max = state && state.tension_max > state.tension_min ? state.tension_max : (cable?.tension_max ?? NaN);
       colour.setHex(tensionColour(state ? state.tension : NaN, min, max));
+      levels.push(tensionLevel(state ? state.tension : NaN, min, max));
       colours.push(colour.r, colour.g, colour.b, colour.r, colour.g, colour.b);
     });
+    // Test hook (tests/e2e): the tension level of each cable as drawn ("ok near limit unknown ...").
+    const levelText = levels.join(" ");
+    if (this.renderer.domElement.dataset.cableLevels !== levelText) this.renderer.domElement.dataset.cableLevels = levelText;
     if (positions.length > 0) {
       const lines = new LineSegmentsGeometry();
       lines.setPositions(positions);

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "cdpr/estimation/forward_kinematics.hpp"
+#include "cdpr/model/pose.hpp"
 #include "cdpr/model/winch_kinematics.hpp"
 #include "cdpr/runtime/config/calibration_file.hpp"
 #include "cdpr/runtime/config/cell_loader.hpp"
@@ -125,6 +126,7 @@ struct ControlService::Impl {
   dds::Writer<cdpr_ControlStatus> status_writer;
   dds::WaitSet waitset;
   std::chrono::nanoseconds period;
+  double period_s;  // [s]
 
   // Latest inputs.
   cdpr_DriveState state{};
@@ -140,7 +142,6 @@ struct ControlService::Impl {
   // Loop state.
   bool started = false;
   bool stale_reported = false;
-  bool sent_disable_after_sto = false;
   Pose hold_pose;
   ControlInput input;
   ControlOutput output;
@@ -168,7 +169,8 @@ ControlService::Impl::Impl(ControlServiceOptions opts)
       command_writer(host.make_writer<cdpr_DriveCommand>()),
       status_writer(host.make_writer<cdpr_ControlStatus>()),
       waitset(host.participant()),
-      period(std::chrono::nanoseconds(std::llround(1e9 / cell.control.rate))) {
+      period(std::chrono::nanoseconds(std::llround(1e9 / cell.control.rate))),
+      period_s(1.0 / cell.control.rate) {
   waitset.attach(state_reader, kStateToken);
   waitset.attach(host.stop_guard(), kStopToken);
   if (options.known_mass) {
@@ -249,16 +251,16 @@ void ControlService::Impl::on_state(const cdpr_DriveState& s) {
   // After an STO the drives need an enable edge; restart bumplessly from the measured state.
   if (s.sto) {
     command.cycle = s.cycle;
-    // First answer to an STO: enable = false (the edge the drives need); then enable again as soon
-    // as safety allows, the drives leave STO and the next cycle restarts from the measured state.
-    command.enable = sent_disable_after_sto && safety_allows;
-    sent_disable_after_sto = true;
+    // enable = false for as long as the drives report STO: a tripped drive leaves the trip on a
+    // disable command that arrives while safety allows motion (as the drives see it), and only then
+    // reports sto = false; the next cycle restarts from the measured state and enables. Enabling
+    // as soon as *this* service sees NORMAL would race the drives' own view of SafetyState.
+    command.enable = false;
     for (double& tau : command.torque) tau = 0.0;
     (void)command_writer.write(command);
     started = false;
     return;
   }
-  sent_disable_after_sto = false;
   if (!started) start_from(s);
 
   input.cycle = s.cycle;
@@ -276,6 +278,17 @@ void ControlService::Impl::on_state(const cdpr_DriveState& s) {
     input.setpoint_pose = pose_of(setpoint);
     input.setpoint_twist = twist_of(setpoint.twist);
     input.setpoint_acceleration = twist_of(setpoint.acceleration);
+    if (setpoint.cycle != s.cycle) {
+      // A setpoint for another cycle (one cycle late, or published ahead) is moved to this cycle
+      // along its twist and acceleration: a late sample then costs j dt^3 / 6 instead of v dt.
+      const double dt = (static_cast<double>(s.cycle) - static_cast<double>(setpoint.cycle)) * period_s;
+      const Twist& v = input.setpoint_twist;
+      const Twist& a = input.setpoint_acceleration;
+      input.setpoint_pose.position += dt * v.head<3>() + (0.5 * dt * dt) * a.head<3>();
+      input.setpoint_pose.rotation =
+          rotation_exp(Vec3(dt * v.tail<3>() + (0.5 * dt * dt) * a.tail<3>())) * input.setpoint_pose.rotation;
+      input.setpoint_twist += dt * a;
+    }
     hold_pose = input.setpoint_pose;
     stale_reported = false;
   } else {

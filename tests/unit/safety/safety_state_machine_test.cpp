@@ -733,5 +733,29 @@ TEST(SafetyStateMachine, CellCannotLowerTheFloorsOfTheControlChain) {
   EXPECT_EQ(table.service_lost(SafetyService::kGateway), SafetyStopCategory::kSs1);
 }
 
+TEST(SafetyStateMachine, Ss1MinimumTimeKeepsStoppingForTheWindowAtRest) {
+  // Added for cdpr-safety: with ss1_min_time = the fixed window, an operator SS1 at rest stays
+  // STOPPING for the whole window (the trajectory's ramp runs to its end), then STOPPED.
+  const CellModel& cell = test::cell("romp");
+  SafetyOptions options = SafetyOptions::from_cell(cell);
+  options.ss1_min_time = options.ss1_window;
+  SafetyHarness h(cell, options);
+  h.start();
+  h.stop_moving();
+  h.in.requests.emergency_stop = EmergencyStopRequest{SafetyStopCategory::kSs1, OperatorName("bob")};
+  (void)h.step();
+  ASSERT_EQ(h.out.state, SafetyStateKind::kStopping);
+  const int window_cycles = static_cast<int>(options.ss1_window * cell.control.rate);
+  h.steps(window_cycles - 2);
+  EXPECT_EQ(h.out.state, SafetyStateKind::kStopping) << "STOPPED before the window at rest";
+  h.steps(4);
+  EXPECT_EQ(h.out.state, SafetyStateKind::kStopped);
+  EXPECT_FALSE(h.out.escalated);
+  EXPECT_EQ(h.count(SafetyCauseCode::kOther), 0);
+
+  options.ss1_min_time = options.ss1_window + 0.01;
+  EXPECT_THROW(SafetyStateMachine(cell, options), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace cdpr

@@ -1,5 +1,6 @@
 #include "cdpr/control/control_cycle.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -74,6 +75,17 @@ ControlCycle::ControlCycle(const CellModel& cell, const ControlCycleOptions& opt
   }
   t_min_.setConstant(cell_.tension.min);
   t_max_.setConstant(cell_.tension.max);
+  t_min_margin_ = t_min_;
+  t_max_margin_ = t_max_;
+  if (options.tda_friction_margin) {
+    for (int i = 0; i < kCableCount; ++i) {
+      const double m = cell_.drives[static_cast<std::size_t>(i)].coulomb_friction / rho_(i);  // [N]
+      if (t_max_(i) - t_min_(i) > 2.0 * m) {
+        t_min_margin_(i) = t_min_(i) + m;
+        t_max_margin_(i) = t_max_(i) - m;
+      }
+    }
+  }
   if (uses_tda(c.architecture) && !(cell_.tension.max > cell_.tension.min)) {
     throw std::invalid_argument("control cycle: cell " + cell_.name + ": tension.max = " +
                                 std::to_string(cell_.tension.max) + " N, expected > tension.min");
@@ -95,6 +107,17 @@ ControlCycle::ControlCycle(const CellModel& cell, const ControlCycleOptions& opt
   geometry_.reset(cell_);
   home_lengths_ = home_cable_lengths(cell_, model_);
   body_ = cell_.platform;
+  previous_t_d_ = cell_.calibration_tensions;
+  // TC2's elastic term closes a loop t_d -> q_d -> PD -> w_c -> t_d whose gain is the ratio of the
+  // PD stiffness to the cable stiffness at the motor, Kp / (k rho^2), k = E S / (l + L_WA): 0.31 on
+  // ROWC, about 60 on ROMP (stiff PD, long steel cables), where it would diverge. Only below 0.5.
+  double loop_gain = 0.0;
+  for (int i = 0; i < kCableCount; ++i) {
+    const CableParameters& cable = cell_.cables[static_cast<std::size_t>(i)];
+    const double k = cable.axial_stiffness() / (home_lengths_(i) + cable.dead_length);  // [N/m]
+    loop_gain = std::max(loop_gain, c.pd.kp / (k * rho_(i) * rho_(i)));
+  }
+  tc2_elastic_ = c.architecture == Architecture::kTC2 && loop_gain < 0.5;
 }
 
 void ControlCycle::select_body(const ControlInput& in, ControlOutput& out) {
@@ -171,6 +194,7 @@ ControlStatus ControlCycle::prepare(const ControlInput& in, ControlOutput& out) 
   out.tau_da.setZero();
   out.tau_fc.setZero();
   out.tau_tension.setZero();
+  out.t_null.setZero();
   out.wrench_controller.setZero();
   out.wrench_total.setZero();
   out.wrench_feedforward.setZero();
@@ -186,9 +210,8 @@ ControlStatus ControlCycle::prepare(const ControlInput& in, ControlOutput& out) 
   if (mass_source_ != MassSource::kNone && arch != Architecture::kTC2) {
     if (arch == Architecture::kTC1) {
       out.wrench_total = out.wrench_feedforward;
-      TdaInput tin = make_tda_input(cell_, geometry_, out.wrench_total);
-      out.tda_used = true;
-      if (tda_.solve(tin, out.tda) == TdaStatus::kOk) {
+      CableVector t_lo, t_hi;
+      if (distribute(out.wrench_total, out, t_lo, t_hi) == TdaStatus::kOk) {
         out.t_desired = out.tda.tensions;
       } else {
         status = worse(status, ControlStatus::kTdaInfeasible);
@@ -216,6 +239,11 @@ ControlStatus ControlCycle::prepare(const ControlInput& in, ControlOutput& out) 
       status = worse(status, ControlStatus::kMissingTensions);
     }
   }
+  if (tc2_elastic_) {
+    // The motor angles at which the cables carry the distribution of the previous cycle.
+    out.delta_l_E = elastic_elongations(cell_, out.l_d, previous_t_d_, cell_.calibration_tensions);
+    out.delta_q_E = out.delta_l_E.cwiseQuotient(rho_);
+  }
   if (arch == Architecture::kTC1) {
     if (in.measured_tensions) {
       const double k = cell_.control.tension_loop_gain;
@@ -231,6 +259,25 @@ ControlStatus ControlCycle::prepare(const ControlInput& in, ControlOutput& out) 
   return status;
 }
 
+TdaStatus ControlCycle::distribute(const Wrench& wrench, ControlOutput& out, CableVector& t_lo,
+                                   CableVector& t_hi) {
+  TdaInput tin = make_tda_input(cell_, geometry_, wrench);
+  out.tda_used = true;
+  tin.t_min = t_min_margin_;
+  tin.t_max = t_max_margin_;
+  t_lo = t_min_margin_;
+  t_hi = t_max_margin_;
+  TdaStatus status = tda_.solve(tin, out.tda);
+  if (status != TdaStatus::kOk && (t_min_margin_ != t_min_ || t_max_margin_ != t_max_)) {
+    tin.t_min = t_min_;
+    tin.t_max = t_max_;
+    t_lo = t_min_;
+    t_hi = t_max_;
+    status = tda_.solve(tin, out.tda);
+  }
+  return status;
+}
+
 void ControlCycle::reset(const ControlInput& input, const std::optional<CableVector>& holding) {
   tda_.reset();
   geometry_.reset(cell_);
@@ -239,6 +286,8 @@ void ControlCycle::reset(const ControlInput& input, const std::optional<CableVec
   has_valid_payload_ = false;
   tension_filter_ = CableLowPassFilter(options_.tension_filter_cutoff, period_);
   if (input.measured_tensions) tension_filter_.reset(*input.measured_tensions);
+  // TC2: q_d starts at the IGM (the encoders are referenced at the calibration tensions).
+  previous_t_d_ = cell_.calibration_tensions;
   ControlOutput out;
   (void)prepare(input, out);
   if (cell_.control.controller == ControllerKind::kSML) {
@@ -278,9 +327,8 @@ ControlStatus ControlCycle::update(const ControlInput& in, ControlOutput& out) {
   if (arch == Architecture::kTC2) {
     out.wrench_controller.noalias() = geometry_.W * out.tau_c.cwiseQuotient(rho_);
     out.wrench_total = out.wrench_feedforward + out.wrench_controller;
-    TdaInput tin = make_tda_input(cell_, geometry_, out.wrench_total);
-    out.tda_used = true;
-    if (tda_.solve(tin, out.tda) == TdaStatus::kOk) {
+    CableVector t_lo = t_min_, t_hi = t_max_;
+    if (distribute(out.wrench_total, out, t_lo, t_hi) == TdaStatus::kOk) {
       out.t_desired = out.tda.tensions;
     } else {
       status = worse(status, ControlStatus::kTdaInfeasible);
@@ -289,7 +337,16 @@ ControlStatus ControlCycle::update(const ControlInput& in, ControlOutput& out) {
       }
       out.t_desired = out.t_desired.cwiseMax(t_min_).cwiseMin(t_max_);
     }
-    out.tau_tension = rho_.cwiseProduct(out.t_desired);
+    previous_t_d_ = out.t_desired;
+    // Null-space part of the controller: t_c - W+ W t_c (W t_null = 0).
+    const CableVector t_c = out.tau_c.cwiseQuotient(rho_);
+    CableVector t_range;
+    if (pseudo_inverse_tensions(geometry_.W, out.wrench_controller, t_range)) {
+      out.t_null = t_c - t_range;
+    } else {
+      out.t_null.setZero();
+    }
+    out.tau_tension = rho_.cwiseProduct((out.t_desired + out.t_null).cwiseMax(t_lo).cwiseMin(t_hi));
     out.tau_unlimited = out.tau_tension + out.tau_fc;
   } else {
     out.tau_unlimited = out.tau_c + out.tau_da + out.tau_fc;

@@ -127,6 +127,9 @@ SafetyStateMachine::SafetyStateMachine(const CellModel& cell, const SafetyOption
       !(options.payload_tolerance >= 0.0)) {
     fail("timing, speed or tolerance option", 0.0, "non-negative (rest_cable_speed, speed_window > 0)");
   }
+  if (!(options.ss1_min_time >= 0.0 && options.ss1_min_time <= options.ss1_window)) {
+    fail("ss1_min_time", options.ss1_min_time, "in [0, ss1_window] s");
+  }
   if (cell.magnets.size() > kMaxMagnets) {
     fail("magnets", static_cast<double>(cell.magnets.size()), "<= 8");
   }
@@ -620,7 +623,8 @@ SafetyUpdateStatus SafetyStateMachine::update(const SafetyInput& in, SafetyOutpu
         state_ = SafetyStateKind::kStopped;
         stop_started_ns_ = now;
       } else if (category == SafetyStopCategory::kSs1) {
-        state_ = rest ? SafetyStateKind::kStopped : SafetyStateKind::kStopping;
+        state_ = rest && options_.ss1_min_time <= 0.0 ? SafetyStateKind::kStopped
+                                                      : SafetyStateKind::kStopping;
         stop_started_ns_ = now;
       }
       break;
@@ -628,7 +632,7 @@ SafetyUpdateStatus SafetyStateMachine::update(const SafetyInput& in, SafetyOutpu
       if (category == SafetyStopCategory::kSto) {
         state_ = SafetyStateKind::kStopped;
         escalated_ = true;
-      } else if (rest) {
+      } else if (rest && seconds(now - stop_started_ns_) >= options_.ss1_min_time) {
         state_ = SafetyStateKind::kStopped;
       } else if (seconds(now - stop_started_ns_) > time_limit) {
         SafetyCause c;

@@ -368,7 +368,8 @@ bool Interpreter::line(int line_no, const std::vector<GcodeWord>& words) {
   for (const GcodeWord* g : g_words) {
     const double code10 = std::round(g->value * 10.0);
     const GcodeWord** group = nullptr;
-    if (std::abs(g->value * 10.0 - code10) > 1e-6 || g->value < 0.0) {
+    // Out of range before the integer conversion (found by the fuzzer: G9.8e87).
+    if (!(g->value >= 0.0 && g->value < 1000.0) || std::abs(g->value * 10.0 - code10) > 1e-6) {
       error(line_no, g->column, word_text(*g) + ": unsupported G-code");
       return false;
     }
@@ -395,7 +396,7 @@ bool Interpreter::line(int line_no, const std::vector<GcodeWord>& words) {
   const GcodeWord* group_io = nullptr;
   for (const GcodeWord* m : m_words) {
     const GcodeWord** group = nullptr;
-    const bool integral = m->value == std::floor(m->value) && m->value >= 0.0;
+    const bool integral = m->value == std::floor(m->value) && m->value >= 0.0 && m->value < 1000.0;
     const int code = integral ? static_cast<int>(m->value) : -1;
     switch (code) {
       case 0: case 2: case 30: group = &group_stop; break;

@@ -43,7 +43,7 @@ std::vector<GcodeError> check_planned_trajectory(const Trajectory& trajectory,
   const TensionWorkspaceChecker default_checker(cell, topt);
   const WorkspaceChecker& checker = options.checker ? *options.checker : default_checker;
   const double rate = options.rate > 0.0 ? options.rate : cell.control.rate;
-  const auto failure = check_trajectory(trajectory, checker, rate > 0.0 ? rate : 500.0);
+  const auto failure = check_trajectory(trajectory, checker, rate > 0.0 ? rate : 500.0, &cell);
   if (!failure) return errors;
   const TrajectorySample& s = failure->sample;
   int line = s.line;
@@ -63,7 +63,7 @@ std::vector<GcodeError> check_planned_trajectory(const Trajectory& trajectory,
                     fmt(p.z(), "%.4f") + ") m at t = " + fmt(failure->time, "%.3f") +
                     " s is outside the feasible workspace: " + to_string(failure->check.status);
   if (failure->check.status == PoseCheckStatus::kInfeasibleTension) {
-    const double mass = options.payload ? options.payload->mass : cell.platform.mass;
+    const double mass = (options.payload ? options.payload->mass : cell.platform.mass) + failure->carried_mass;
     msg += " in [" + fmt(cell.tension.min) + ", " + fmt(cell.tension.max) + "] N for " +
            fmt(mass) + " kg" + (s.io.jet ? " with the water jet on" : "");
     if (failure->check.blocking_cables) msg += " (cables " + cable_list(failure->check.blocking_cables) + ")";

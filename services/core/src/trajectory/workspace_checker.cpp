@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "cdpr/tda/wrench_feasibility.hpp"
+#include "cdpr/trajectory/plate_contact.hpp"
 
 namespace cdpr {
 
@@ -67,7 +68,12 @@ PoseCheck TensionWorkspaceChecker::check(const WorkspaceQuery& query) const {
   if (g == GeometryStatus::kDegenerate || g == GeometryStatus::kInsideSheave) {
     return {PoseCheckStatus::kGeometry, 0};
   }
-  compute_platform_dynamics(payload_, query.pose, options_.dynamic ? query.twist : Twist::Zero(),
+  const MassProperties* body = &payload_;
+  if (query.carried != nullptr) {
+    loaded_ = combine(payload_, *query.carried);
+    body = &loaded_;
+  }
+  compute_platform_dynamics(*body, query.pose, options_.dynamic ? query.twist : Twist::Zero(),
                             dynamics_);
   Wrench external = Wrench::Zero();
   if (query.io.jet && cell_->water_jet.present) external = cell_->water_jet.reaction;
@@ -84,10 +90,13 @@ PoseCheck TensionWorkspaceChecker::check(const WorkspaceQuery& query) const {
 
 std::optional<TrajectoryCheckFailure> check_trajectory(const Trajectory& trajectory,
                                                        const WorkspaceChecker& checker,
-                                                       double rate) {
+                                                       double rate, const CellModel* cell) {
   TrajectoryCursor cursor(trajectory);
   TrajectorySample s;
   WorkspaceQuery q;
+  MassProperties carried;
+  bool carrying = false;
+  std::uint32_t magnets = 0;
   const double T = trajectory.duration();
   const auto n = static_cast<long>(std::ceil(T * rate - 1e-9));
   for (long k = 0; k <= n; ++k) {
@@ -106,9 +115,20 @@ std::optional<TrajectoryCheckFailure> check_trajectory(const Trajectory& traject
     q.acceleration = s.acceleration;
     q.tool_axis = s.tool_axis;
     q.io = s.io;
+    if (s.io.magnets == 0u) {
+      carrying = false;
+    } else if (!carrying && s.io.magnets != magnets && cell != nullptr) {
+      const int plate = plate_in_contact(*cell, s.pose, s.io.magnets, cell->simulation.contact_tolerance + 0.005);
+      if (plate >= 0) {
+        carried = carried_plate(cell->plates[static_cast<std::size_t>(plate)], s.pose);
+        carrying = true;
+      }
+    }
+    magnets = s.io.magnets;
+    q.carried = carrying ? &carried : nullptr;
     const PoseCheck c = checker.check(q);
     if (!c.feasible()) {
-      return TrajectoryCheckFailure{t, s, c};
+      return TrajectoryCheckFailure{t, s, c, carrying ? carried.mass : 0.0};
     }
   }
   return std::nullopt;

@@ -6,12 +6,15 @@
 // Behaviour (architecture.md, safety model):
 //  - Start: the pose is found by forward kinematics from the encoders and held; the cycle is reset
 //    from the measured state (bumpless: the holding torque comes from the measured tensions).
+//  - A PlatformSetpoint for another cycle than the DriveState's (one cycle late, or ahead) is
+//    moved to the DriveState's cycle along its twist and acceleration.
 //  - A PlatformSetpoint older than 5 drive cycles (or none yet) is stale: control holds the last
 //    setpoint pose (or the start pose) at rest, and says so once in the log.
 //  - PC3: a PayloadEstimate that stops arriving leaves the last valid estimate in use (ControlCycle).
 //  - Drives: enable = true while the SafetyState (once seen) is NORMAL or STOPPING. After an STO the
-//    drives need an enable edge: control sends enable = false once, resets the cycle from the
-//    measured state and re-enables when safety allows (immediately when no safety service was seen).
+//    drives need an enable edge: control sends enable = false while DriveState reports STO (the
+//    drives leave the trip on a disable received while *they* see safety allowing motion), then
+//    restarts the cycle from the measured state and enables when safety allows.
 //
 // Lifecycle on ServiceStatus: READY until the first DriveState, ACTIVE while answering, STOPPING on
 // SIGINT/SIGTERM, FINISHED.

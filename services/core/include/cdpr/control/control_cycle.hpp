@@ -18,7 +18,24 @@
 //         q_d += delta_q_t = clamp(k_t (t_d - t), +-limit) (outer tension loop on the filtered
 //         measured tensions; k_t = control.tension_loop_gain, limit = control.tension_loop_limit)
 //   TC2   w_c = W (N/r_w) tau_c, w = I_p vdot_d + C v_d - w_g - w_e + w_c, t_d = TDA(w),
-//         tau = tau_tension + tau_fc with tau_tension = (r_w/N) t_d (tau_c enters through w_c).
+//         tau = tau_tension + tau_fc with tau_tension = (r_w/N) clamp(t_d + t_null, t_min, t_max)
+//         (tau_c enters through w_c; its null-space part t_null below).
+//         Two additions to control.md's TC2, both needed for the internal-tension modes (the 2
+//         directions of null(W) that no platform wrench sees; measured on ROWC, see
+//         control_cycle_closed_loop_test):
+//          - q_d += delta_q_E(t_d): the elastic elongation (l_d + L_WA)(t_d - t_cal)/(E S) of the
+//            previous cycle's distribution, so that q_d is the motor angle at which the cables
+//            carry t_d (the encoders are referenced at the calibration tensions); only where the
+//            loop t_d -> q_d -> PD -> t_d is contracting, Kp / (k rho^2) < 0.5 with
+//            k = E S / (l_home + L_WA) (ROWC 0.31; ROMP about 60: off). Without it the
+//            PD error never vanishes when the TDA moves the internal tensions away from t_cal
+//            (ROWC, SOTDA nu = 0.9: 21 deg on the lower motors) and W of that error is a
+//            spurious platform wrench (the platform rose 0.4-1 mm);
+//          - t_null = (I - W+ W)(N/r_w) tau_c: the part of the controller torque that W drops.
+//            With it every motor keeps its PD damping; without it the internal modes are damped
+//            only by friction and cable damping (ROWC: zeta about 3 %), and a step of the TDA
+//            (at start: calibration tensions -> SOTDA, -63 N on cables 2, 3, 6, 7) overshoots to
+//            zero tension. W t_null = 0: the platform wrench is that of the TDA.
 // Then tau is clamped to +-torque_limit per drive (ControlOutput::saturated).
 //
 // Masses: PC2 uses cell.platform; PC2+, TC1, TC2 the known total body (ControlInput::known_mass,
@@ -77,6 +94,12 @@ struct ControlCycleOptions {
   std::optional<TdaSettings> tda;
   MassSource pce_mass_source = MassSource::kKnown;  // PCE on top of PC2+ (kKnown) or PC3 (kEstimate)
   double tension_filter_cutoff = 10.0;  // [Hz] low-pass of the measured tensions (PCE, TC1); 0 = none
+  // TC1/TC2: distribute within [t_min + m, t_max - m], m_i = F_c,i N / r_w (the Coulomb friction
+  // of motor i at the cable). A motor at rest sticks while |tau - (r_w/N) t| <= F_c, so the cable
+  // tension of a torque-set cable is only known to +-m (ROWC: 6.25 N); with the margin the true
+  // tension stays inside [t_min, t_max]. When the narrowed polygon is empty the cell's bounds are
+  // used (infeasibility is still judged on the cell's bounds).
+  bool tda_friction_margin = true;
 };
 
 struct ControlInput {
@@ -112,8 +135,8 @@ struct ControlOutput {
   CableVector q_d = CableVector::Zero();         // [rad] incl. delta_q_E and delta_q_t
   CableVector qdot_d = CableVector::Zero();      // [rad/s]
   CableVector qddot_d = CableVector::Zero();     // [rad/s^2] backward difference of qdot_d (info)
-  CableVector delta_l_E = CableVector::Zero();   // [m] PCE elastic elongation
-  CableVector delta_q_E = CableVector::Zero();   // [rad] PCE correction (N/r_w) delta_l_E
+  CableVector delta_l_E = CableVector::Zero();   // [m] PCE elastic elongation (TC2: of t_d)
+  CableVector delta_q_E = CableVector::Zero();   // [rad] PCE / TC2 correction (N/r_w) delta_l_E
   CableVector delta_q_t = CableVector::Zero();   // [rad] TC1 tension-loop correction
   CableVector e_q = CableVector::Zero();         // [rad] q_d - q
   CableVector e_qdot = CableVector::Zero();      // [rad/s] qdot_d - qdot
@@ -122,7 +145,8 @@ struct ControlOutput {
   CableVector tau_c = CableVector::Zero();       // controller
   CableVector tau_da = CableVector::Zero();      // dynamic feedforward (TC1: (r_w/N) t_d)
   CableVector tau_fc = CableVector::Zero();      // friction compensation
-  CableVector tau_tension = CableVector::Zero(); // TC2: (r_w/N) t_d
+  CableVector tau_tension = CableVector::Zero(); // TC2: (r_w/N) clamp(t_d + t_null, t_min, t_max)
+  CableVector t_null = CableVector::Zero();      // [N] TC2: null-space part of (N/r_w) tau_c
   CableVector tau_unlimited = CableVector::Zero();  // sum of the terms of the architecture
   CableVector tau = CableVector::Zero();         // sent to the drives, after the torque limits
   std::uint32_t saturated = 0;                   // bit i-1: tau_i clamped to the torque limit
@@ -174,6 +198,8 @@ class ControlCycle {
  private:
   // Everything up to (not including) the controller: q_d, feedforward, TDA for TC1.
   ControlStatus prepare(const ControlInput& input, ControlOutput& out);
+  // TDA of `wrench` within the friction-margin bounds, else the cell's; t_lo/t_hi = bounds used.
+  TdaStatus distribute(const Wrench& wrench, ControlOutput& out, CableVector& t_lo, CableVector& t_hi);
   void select_body(const ControlInput& input, ControlOutput& out);
 
   CellModel cell_;             // copy with the overrides applied (non-RT construction)
@@ -185,6 +211,7 @@ class ControlCycle {
   CableVector rho_;            // [m/rad] r_w / N
   CableVector torque_limit_;   // [N·m]
   CableVector t_min_, t_max_;  // [N]
+  CableVector t_min_margin_, t_max_margin_;  // [N] TC1/TC2 bounds with the friction margin
 
   PdController pd_;
   SmlController sml_;
@@ -197,6 +224,8 @@ class ControlCycle {
   PayloadState last_valid_payload_;
   bool has_valid_payload_ = false;
   CableVector previous_qdot_d_ = CableVector::Zero();
+  CableVector previous_t_d_ = CableVector::Zero();  // [N] TC2: last distribution (delta_q_E)
+  bool tc2_elastic_ = false;   // TC2 with delta_q_E(t_d) (loop gain Kp / (k rho^2) < 0.5)
   bool has_previous_ = false;
   bool has_reference_ = false;
 };

@@ -90,6 +90,11 @@ struct SafetyOptions {
   // time-optimal profile, the stop from safely_limited_speed + a^2/(2j) under (j, a) + a/j.
   double ss1_window = 0.5;
   double ss1_margin = 0.1;         // [s] added to ss1_window before escalating to STO
+  // [s] an SS1 stays STOPPING at least this long even when the platform is already at rest
+  // (0 = STOPPED as soon as at rest for rest_hold; from_cell: 0). cdpr-safety sets the fixed
+  // window here so that the trajectory's constant-jerk ramp always runs to its end. Must be
+  // <= ss1_window.
+  double ss1_min_time = 0.0;
   double rest_cable_speed = 0.005;  // [m/s] at rest: every cable slower than this ...
   double rest_hold = 0.02;          // [s] ... for this long
 

@@ -23,6 +23,8 @@ struct WorkspaceQuery {
   Twist acceleration = Twist::Zero();  // [m/s^2, rad/s^2]
   double tool_axis = 0.0;              // [m]
   IoState io;                          // jet on: its reaction wrench applies
+  // Body picked by the magnets (plate_contact.hpp), added to the checker's payload; null = none.
+  const MassProperties* carried = nullptr;
 };
 
 enum class [[nodiscard]] PoseCheckStatus {
@@ -76,6 +78,7 @@ class TensionWorkspaceChecker : public WorkspaceChecker {
   CableVector t_max_;
   mutable CableGeometry geometry_;
   mutable PlatformDynamics dynamics_;
+  mutable MassProperties loaded_;  // payload_ + the carried body of the last query
 };
 
 // A point mass of `mass` [kg] at P with the platform's inertia scaled by mass (CLI --mass).
@@ -85,10 +88,15 @@ struct TrajectoryCheckFailure {
   double time = 0.0;          // [s]
   TrajectorySample sample;    // the failing sample
   PoseCheck check;
+  double carried_mass = 0.0;  // [kg] plate carried by the magnets at the failing sample
 };
 
-// Samples at `rate` [Hz] (every k / rate and the end) and checks every sample.
+// Samples at `rate` [Hz] (every k / rate and the end) and checks every sample. A magnet switch-on
+// at a pose where a magnet touches a plate of the cell (plate_contact.hpp, within the cell's
+// contact tolerance + 5 mm) adds that plate to the payload of the following samples until every
+// magnet is off again (only with `cell`, whose plates are used).
 [[nodiscard]] std::optional<TrajectoryCheckFailure> check_trajectory(
-    const Trajectory& trajectory, const WorkspaceChecker& checker, double rate);
+    const Trajectory& trajectory, const WorkspaceChecker& checker, double rate,
+    const CellModel* cell = nullptr);
 
 }  // namespace cdpr

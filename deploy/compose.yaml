@@ -1,0 +1,111 @@
+# One container per process of a cell (architecture.md, Deployment). Same binaries, same command
+# lines as deploy/run: the commands below are checked against
+#   cdpr-launch $CELL --print-plan --json --run-dir /var/lib/cdpr/run --tokens /run/secrets/gateway_tokens
+#               --domain 0 --require-reset   (cell /etc/cdpr/cell.textproto, HMI /opt/cdpr/share/cdpr/hmi)
+# by tests/deploy/compose_test.py (ctest deploy.compose_*). Change the launcher's plan and this file together.
+#
+#   CELL=romp docker compose -f deploy/compose.yaml up --build      (CELL = romp | rowc, default romp)
+#   HMI: http://localhost:8765/  (operator tokens: the secret file below, "role name token" lines)
+#
+# DDS: Cyclone DDS with unicast peers named after the services (deploy/cyclonedds/compose.xml,
+# Docker's DNS resolves them), partition = the cell name, domain 0.
+#
+# Restart policies and the safety latch:
+#  - cdpr-safety runs with --require-reset (no --auto-reset-at-start): whenever it (re)starts it
+#    comes up STOPPED and latched, and only an operator RESET from the HMI releases the drives. So
+#    restarting a crashed service never resumes motion by itself: the drives stopped on their own
+#    (DriveCommand / SafetyState deadlines), safety latched the lost service, and the latch stays
+#    until a person has looked and reset.
+#  - sim (the drives) is never restarted automatically ("no"): a restarted drive bridge is a new
+#    plant state (encoders re-homed); a person must check the cell and start it again.
+#  - the other services restart on failure, at most 3 times (a configuration error, exit 3, would
+#    otherwise loop forever); a restart while latched is harmless and saves a manual start.
+#  - stop_grace_period lets each service finish its lifecycle (STOPPING -> FINISHED) on SIGTERM.
+#
+# Health: each container is healthy while its service publishes ServiceStatus READY or ACTIVE
+# (`cdpr service-status NAME`, a subcommand of the cdpr tool: see the report to the lead if it is
+# not in this tree yet).
+
+x-cdpr-service: &cdpr-service
+  image: cdpr:latest
+  build:
+    context: ..
+    dockerfile: deploy/Dockerfile
+  init: true
+  environment:
+    CYCLONEDDS_URI: file:///etc/cdpr/cyclonedds/compose.xml
+  volumes:
+    - ./cells/${CELL:-romp}.textproto:/etc/cdpr/cell.textproto:ro
+    - ./cyclonedds/compose.xml:/etc/cdpr/cyclonedds/compose.xml:ro
+    - cdpr-run:/var/lib/cdpr/run
+  stop_grace_period: 10s
+  restart: on-failure:3
+
+x-health: &health
+  interval: 5s
+  timeout: 4s
+  retries: 3
+  start_period: 30s
+
+services:
+  sim:
+    <<: *cdpr-service
+    restart: "no"
+    command: [cdpr-sim, --cell, /etc/cdpr/cell.textproto, --domain, "0", --partition, "${CELL:-romp}",
+              --log-level, info, --mode, realtime, --require-safety]
+    healthcheck:
+      <<: *health
+      test: [CMD, cdpr, service-status, sim, --domain, "0", --partition, "${CELL:-romp}", --timeout, "3"]
+
+  safety:
+    <<: *cdpr-service
+    command: [cdpr-safety, --cell, /etc/cdpr/cell.textproto, --domain, "0", --partition, "${CELL:-romp}",
+              --log-level, info, --services, "drives,control,trajectory,estimation,gateway"]
+    healthcheck:
+      <<: *health
+      test: [CMD, cdpr, service-status, safety, --domain, "0", --partition, "${CELL:-romp}", --timeout, "3"]
+
+  estimation:
+    <<: *cdpr-service
+    command: [cdpr-estimation, --cell, /etc/cdpr/cell.textproto, --domain, "0", --partition, "${CELL:-romp}",
+              --log-level, info]
+    healthcheck:
+      <<: *health
+      test: [CMD, cdpr, service-status, estimation, --domain, "0", --partition, "${CELL:-romp}", --timeout, "3"]
+
+  control:
+    <<: *cdpr-service
+    command: [cdpr-control, --cell, /etc/cdpr/cell.textproto, --domain, "0", --partition, "${CELL:-romp}",
+              --log-level, info]
+    healthcheck:
+      <<: *health
+      test: [CMD, cdpr, service-status, control, --domain, "0", --partition, "${CELL:-romp}", --timeout, "3"]
+
+  trajectory:
+    <<: *cdpr-service
+    command: [cdpr-trajectory, --cell, /etc/cdpr/cell.textproto, --domain, "0", --partition, "${CELL:-romp}",
+              --log-level, info, --parts-log, /var/lib/cdpr/run/parts.jsonl]
+    healthcheck:
+      <<: *health
+      test: [CMD, cdpr, service-status, trajectory, --domain, "0", --partition, "${CELL:-romp}", --timeout, "3"]
+
+  gateway:
+    <<: *cdpr-service
+    command: [cdpr-gateway, --cell, /etc/cdpr/cell.textproto, --domain, "0", --partition, "${CELL:-romp}",
+              --log-level, info, --port, "8765", --hmi-dir, /opt/cdpr/share/cdpr/hmi,
+              --tokens, /run/secrets/gateway_tokens]
+    ports:
+      - "${CDPR_GATEWAY_PORT:-8765}:8765"
+    secrets:
+      - gateway_tokens
+    healthcheck:
+      <<: *health
+      test: [CMD, cdpr, service-status, gateway, --domain, "0", --partition, "${CELL:-romp}", --timeout, "3"]
+
+secrets:
+  # "role name token" per line, e.g. `operator operator <random hex>` (as deploy/run writes them).
+  gateway_tokens:
+    file: ${CDPR_GATEWAY_TOKENS:-./secrets/gateway.tokens}
+
+volumes:
+  cdpr-run:

@@ -1,0 +1,66 @@
+#pragma once
+// DdsCellBridge: the gateway's connection to a cell over DDS (cdpr::gateway::CellBridge).
+//
+// Cell -> HMI (one bridge thread, woken by DriveState or every 20 ms; it never waits on the gateway:
+// every sink call is a latest-value swap or a bounded queue push):
+//   /cell/snapshot  assembled from DriveState, CableTension, PlatformSetpoint, PoseEstimate,
+//                   PayloadEstimate, ControlStatus, SafetyState, MotionStatus, IoState, SimTruth
+//                   (snapshot_assembler.hpp) at `snapshot_rate`
+//   /cell/geometry  from the cell file, once at start
+//   /cell/program   when a program load is forwarded (text, then again with the planned path from
+//                   a planner thread) and when MotionStatus reports a program loaded by someone else
+//   /cell/parts     every PartEvent sample
+// HMI -> cell (submit(), any gateway thread, non-blocking: one DDS write of a keep-last writer):
+//   TeleopInput    TeleopCommand (MotionRequest TELEOP_ON before the first input of a lease,
+//                  TELEOP_OFF after the dead-man is released)
+//   MagnetCommand  IoCommand (IO_APPLY_MAGNETS, the other magnets as last reported by IoState)
+//   ProgramCommand MotionRequest (LOAD_PROGRAM with the text, or the built-in's text; START, PAUSE,
+//                  RESUME, ABORT, HOME, MOVE_TO with [x y z roll pitch yaw])
+//   SafetyCommand  SafetyRequest (EMERGENCY_STOP / RESET with the authenticated operator name)
+//   IoCommand      IoCommand (IO_APPLY_WATER_JET / IO_APPLY_TOOL_AXIS)
+// Answers: `unavailable` (nothing written) when the bridge is not running, when no DriveState
+// arrived for `cell_timeout` (the cell is not alive; the e-stop is exempt), or when no reader of
+// the request topic is matched (the service that would act on it is not running); `rejected`
+// (nothing written) for content the cell cannot take (magnet index, unknown built-in, no water
+// jet / tool axis on this cell); else `accepted`.
+// ServiceStatus "gateway" (ServiceHost): READY after start(), ACTIVE while DriveState arrives,
+// READY again when it stops arriving, STOPPING/FINISHED at stop().
+
+#include <chrono>
+#include <memory>
+
+#include "cdpr/gateway/cell_bridge.hpp"
+#include "cdpr/model/cell_model.hpp"
+#include "cdpr/runtime/service/service_options.hpp"
+
+namespace cdpr::gateway_dds {
+
+struct DdsBridgeOptions {
+  runtime::ServiceOptions service;                // cell file, --domain, --partition
+  double snapshot_rate = 50.0;                    // [Hz] snapshots assembled (the gateway's fan-out rate)
+  std::chrono::milliseconds cell_timeout{1000};   // no DriveState for longer: cell unavailable
+  bool plan_programs = true;                      // plan loaded programs for the path preview
+  std::string service_name = "gateway";           // ServiceStatus name
+};
+
+class DdsCellBridge final : public gateway::CellBridge {
+ public:
+  // Loads the cell file and creates the DDS entities (ServiceStatus CONFIGURING). Throws
+  // runtime::CellFileError or std::runtime_error / std::invalid_argument on configuration errors.
+  explicit DdsCellBridge(DdsBridgeOptions options);
+  ~DdsCellBridge() override;
+  DdsCellBridge(const DdsCellBridge&) = delete;
+  DdsCellBridge& operator=(const DdsCellBridge&) = delete;
+
+  void start(gateway::CellDataSink& sink) override;
+  void stop() override;
+  [[nodiscard]] gateway::CommandResult submit(const gateway::OperatorCommand& command) override;
+
+  [[nodiscard]] const CellModel& cell() const noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cdpr::gateway_dds

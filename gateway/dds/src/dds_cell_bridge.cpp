@@ -1,0 +1,612 @@
+#include "cdpr/gateway_dds/dds_cell_bridge.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <condition_variable>
+#include <cstring>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <span>
+#include <thread>
+#include <type_traits>
+#include <variant>
+
+#include "cdpr/gateway_dds/cell_messages.hpp"
+#include "cdpr/gateway_dds/snapshot_assembler.hpp"
+#include "cdpr/runtime/config/cell_loader.hpp"
+#include "cdpr/runtime/dds/owned_sample.hpp"
+#include "cdpr/runtime/dds/waitset.hpp"
+#include "cdpr/runtime/service/monotonic_clock.hpp"
+#include "cdpr/runtime/service/service_host.hpp"
+#include "cdpr/trajectory/builtin_programs.hpp"
+
+namespace cdpr::gateway_dds {
+
+namespace dds = runtime::dds;
+using gateway::CommandResult;
+using gateway::CommandStatus;
+using gateway::OperatorCommand;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr dds::WaitSet::Token kStopToken = 1;
+constexpr std::chrono::milliseconds kSafetyStale{1000};  // SafetyState older than this: unknown
+constexpr std::size_t kPartEventBatch = 16;
+
+std::int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+}
+
+void copy_bounded(char* out, std::size_t capacity, std::string_view text) {
+  const std::size_t n = std::min(text.size(), capacity - 1);
+  std::memcpy(out, text.data(), n);
+  out[n] = '\0';
+}
+
+std::string program_stamp_text(const std::string& name) { return name.empty() ? std::string("(unnamed)") : name; }
+
+}  // namespace
+
+struct DdsCellBridge::Impl {
+  explicit Impl(DdsBridgeOptions opts);
+
+  void start(gateway::CellDataSink& sink);
+  void stop();
+  CommandResult submit(const OperatorCommand& command);
+
+  // Bridge thread.
+  void run();
+  void take_inputs();
+  void publish_program_of_status();
+  // Planner thread.
+  void plan_loop();
+  void queue_plan(const std::string& name, const std::string& text, bool builtin);
+
+  // Commands.
+  std::optional<CommandResult> unavailable(const dds::WriterBase& writer, std::string_view service,
+                                           bool needs_cell) const;
+  CommandResult teleop(const OperatorCommand& command, const hmi::TeleopInput& input);
+  CommandResult magnet(const hmi::MagnetCommand& input);
+  CommandResult program(const OperatorCommand& command, const hmi::ProgramCommand& input);
+  CommandResult safety(const OperatorCommand& command, const hmi::SafetyCommand& input);
+  CommandResult io(const hmi::IoCommand& input);
+  CommandResult write_motion(cdpr_MotionRequestKind kind, const std::string& operator_id,
+                             std::string_view program_name = {}, std::string_view program_text = {},
+                             const Pose* target = nullptr);
+  std::uint64_t next_request_id() { return request_id_.fetch_add(1); }
+
+  DdsBridgeOptions options;
+  CellModel cell;
+  runtime::ServiceHost host;
+  dds::Reader<cdpr_DriveState> drive_reader;
+  dds::Reader<cdpr_CableTension> tension_reader;
+  dds::Reader<cdpr_PlatformSetpoint> setpoint_reader;
+  dds::Reader<cdpr_PoseEstimate> pose_reader;
+  dds::Reader<cdpr_PayloadEstimate> payload_reader;
+  dds::Reader<cdpr_ControlStatus> control_reader;
+  dds::Reader<cdpr_SafetyState> safety_reader;
+  dds::Reader<cdpr_MotionStatus> motion_reader;
+  dds::Reader<cdpr_IoState> io_reader;
+  dds::Reader<cdpr_SimTruth> truth_reader;
+  dds::Reader<cdpr_PartEvent> part_reader;
+  dds::Writer<cdpr_MotionRequest> motion_writer;
+  dds::Writer<cdpr_TeleopCommand> teleop_writer;
+  dds::Writer<cdpr_IoCommand> io_writer;
+  dds::Writer<cdpr_SafetyRequest> safety_writer;
+  dds::WaitSet waitset;
+  SnapshotAssembler assembler;
+
+  std::atomic<gateway::CellDataSink*> sink{nullptr};
+  std::atomic<bool> running{false};
+  std::atomic<std::int64_t> last_drive_ns{0};  // [ns] steady clock of the last DriveState, 0 = none
+  std::atomic<std::uint64_t> request_id_{1};
+  std::thread worker;
+
+  // Bridge-thread state.
+  CellInputs inputs;
+  dds::OwnedSample<cdpr_SafetyState> safety_sample;
+  Clock::time_point safety_received{};
+  bool have_safety = false;
+  dds::OwnedSample<cdpr_MotionStatus> motion_sample;
+  bool have_motion = false;
+  bool active = false;
+  hmi::CellSnapshot snapshot;
+  std::array<dds::OwnedSample<cdpr_PartEvent>, kPartEventBatch> part_events;
+
+  // Shared between the bridge thread and submit().
+  mutable std::mutex state_mutex;
+  std::array<bool, cdpr_MAX_MAGNETS> magnets_on{};  // last reported (IoState) or commanded
+  std::optional<Pose> motion_target;
+  bool motion_homing = false;
+  std::optional<Pose> shown_pose;                   // last displayed pose (planning start)
+  std::string known_program;                        // last program name published on /cell/program
+
+  std::mutex teleop_mutex;                          // serializes teleop inputs
+  std::optional<std::uint64_t> teleop_session;      // session whose TELEOP_ON was sent
+
+  // Planner.
+  std::mutex plan_mutex;
+  std::condition_variable plan_wake;
+  struct PlanJob {
+    std::string name, text;
+    bool builtin = false;
+    std::uint64_t generation = 0;
+  };
+  std::optional<PlanJob> plan_job;
+  std::uint64_t plan_generation = 0;
+  bool plan_stop = false;
+  std::thread planner;
+};
+
+DdsCellBridge::Impl::Impl(DdsBridgeOptions opts)
+    : options(std::move(opts)),
+      cell(runtime::load_cell(options.service.cell_file)),
+      host(runtime::ServiceHostSettings{.name = options.service_name,
+                                        .options = options.service,
+                                        .cell_name = cell.name,
+                                        .rate_hz = cell.control.rate,
+                                        .handle_signals = false}),
+      drive_reader(host.make_reader<cdpr_DriveState>()),
+      tension_reader(host.make_reader<cdpr_CableTension>()),
+      setpoint_reader(host.make_reader<cdpr_PlatformSetpoint>()),
+      pose_reader(host.make_reader<cdpr_PoseEstimate>()),
+      payload_reader(host.make_reader<cdpr_PayloadEstimate>()),
+      control_reader(host.make_reader<cdpr_ControlStatus>()),
+      safety_reader(host.make_reader<cdpr_SafetyState>()),
+      motion_reader(host.make_reader<cdpr_MotionStatus>()),
+      io_reader(host.make_reader<cdpr_IoState>()),
+      truth_reader(host.make_reader<cdpr_SimTruth>()),
+      part_reader(host.make_reader<cdpr_PartEvent>()),
+      motion_writer(host.make_writer<cdpr_MotionRequest>()),
+      teleop_writer(host.make_writer<cdpr_TeleopCommand>()),
+      io_writer(host.make_writer<cdpr_IoCommand>()),
+      safety_writer(host.make_writer<cdpr_SafetyRequest>()),
+      waitset(host.participant()),
+      assembler(cell, SnapshotOptions{.pose_stale_cycles = static_cast<std::uint64_t>(cell.control.rate / 2.0),
+                                      .tension_stale_cycles = 25}) {
+  if (!(options.snapshot_rate >= 1.0 && options.snapshot_rate <= 1000.0)) {
+    throw std::invalid_argument("gateway DDS bridge: snapshot_rate = " + std::to_string(options.snapshot_rate) +
+                                " Hz, expected 1 to 1000 Hz");
+  }
+  waitset.attach(host.stop_guard(), kStopToken);
+  // Unique and increasing across restarts of the gateway: start from the wall clock [us].
+  request_id_.store(static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                                   std::chrono::system_clock::now().time_since_epoch())
+                                                   .count()));
+  spdlog::info("gateway: DDS bridge for cell {} (partition '{}'), snapshots at {} Hz", cell.name, host.partition(),
+               options.snapshot_rate);
+}
+
+void DdsCellBridge::Impl::start(gateway::CellDataSink& data_sink) {
+  sink.store(&data_sink);
+  data_sink.publish_geometry(make_cell_geometry(cell));
+  hmi::ProgramText none;
+  for (const auto name : builtin_program_names()) none.add_builtin_names(std::string(name));
+  data_sink.publish_program(std::move(none));
+  running.store(true);
+  host.set_state(runtime::LifecycleState::ready);
+  worker = std::thread([this] { run(); });
+  if (options.plan_programs) planner = std::thread([this] { plan_loop(); });
+}
+
+void DdsCellBridge::Impl::stop() {
+  if (!running.exchange(false)) return;
+  host.request_stop();  // wakes the bridge thread
+  if (worker.joinable()) worker.join();
+  {
+    const std::lock_guard lock(plan_mutex);
+    plan_stop = true;
+  }
+  plan_wake.notify_all();
+  if (planner.joinable()) planner.join();
+  sink.store(nullptr);
+  host.set_state(runtime::LifecycleState::stopping);
+  (void)host.finish();
+}
+
+void DdsCellBridge::Impl::take_inputs() {
+  cdpr_DriveState drive{};
+  if (drive_reader.take_latest(drive).count > 0) {
+    inputs.drive = drive;
+    last_drive_ns.store(now_ns());
+    host.set_last_cycle(drive.cycle);
+  }
+  cdpr_CableTension tension{};
+  if (tension_reader.take_latest(tension).count > 0) inputs.tension = tension;
+  cdpr_PlatformSetpoint setpoint{};
+  if (setpoint_reader.take_latest(setpoint).count > 0) inputs.setpoint = setpoint;
+  cdpr_PoseEstimate pose{};
+  if (pose_reader.take_latest(pose).count > 0) inputs.pose = pose;
+  cdpr_PayloadEstimate payload{};
+  if (payload_reader.take_latest(payload).count > 0) inputs.payload = payload;
+  cdpr_ControlStatus control{};
+  if (control_reader.take_latest(control).count > 0) inputs.control = control;
+  cdpr_SimTruth truth{};
+  if (truth_reader.take_latest(truth).count > 0) inputs.truth = truth;
+  cdpr_IoState io{};
+  if (io_reader.take_latest(io).count > 0) {
+    inputs.io = io;
+    const std::lock_guard lock(state_mutex);
+    for (std::size_t m = 0; m < magnets_on.size(); ++m) magnets_on[m] = m < io.magnet_count && io.magnet_on[m];
+  }
+  if (safety_reader.take_latest(safety_sample).count > 0) {
+    have_safety = true;
+    safety_received = Clock::now();
+  }
+  inputs.safety = have_safety && Clock::now() - safety_received <= kSafetyStale ? safety_sample.get() : nullptr;
+  if (motion_reader.take_latest(motion_sample).count > 0) {
+    have_motion = true;
+    publish_program_of_status();
+  }
+  inputs.motion = have_motion ? motion_sample.get() : nullptr;
+  {
+    const std::lock_guard lock(state_mutex);
+    inputs.motion_target = motion_target;
+    inputs.motion_homing = motion_homing;
+  }
+}
+
+void DdsCellBridge::Impl::publish_program_of_status() {
+  const std::string name(dds::view(motion_sample->program_name));
+  {
+    const std::lock_guard lock(state_mutex);
+    if (name.empty() || name == known_program) return;
+    known_program = name;
+  }
+  // Loaded by someone else (the cdpr tool, another gateway): we know its text only if built in.
+  hmi::ProgramText program;
+  program.set_stamp_ns(inputs.drive ? static_cast<std::uint64_t>(std::max<std::int64_t>(0, inputs.drive->stamp_ns)) : 0);
+  program.set_name(name);
+  for (const auto builtin : builtin_program_names()) program.add_builtin_names(std::string(builtin));
+  const auto text = builtin_program_text(name);
+  if (text) {
+    program.set_text(std::string(*text));
+    program.set_builtin(true);
+  }
+  spdlog::info("gateway: program '{}' loaded on the cell by another requester", name);
+  if (auto* s = sink.load()) s->publish_program(std::move(program));
+  if (text) queue_plan(name, std::string(*text), true);
+}
+
+void DdsCellBridge::Impl::run() {
+  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / options.snapshot_rate));
+  auto next = Clock::now();
+  std::array<dds::WaitSet::Token, 1> fired{};
+  while (running.load()) {
+    const auto wait = std::max(next - Clock::now(), Clock::duration::zero());
+    (void)waitset.wait(std::chrono::duration_cast<std::chrono::nanoseconds>(wait), fired);
+    if (!running.load()) break;
+    const auto now = Clock::now();
+    if (now < next) continue;
+    next = std::max(next + period, now);
+
+    take_inputs();
+    const std::int64_t last = last_drive_ns.load();
+    const bool alive = last != 0 && now_ns() - last <= std::chrono::nanoseconds(options.cell_timeout).count();
+    if (alive != active) {
+      host.set_state(alive ? runtime::LifecycleState::active : runtime::LifecycleState::ready);
+      if (alive) {
+        spdlog::info("gateway: cell {} alive (DriveState cycle {})", cell.name, inputs.drive ? inputs.drive->cycle : 0);
+      } else {
+        spdlog::warn("gateway: no DriveState for more than {} ms: cell unavailable", options.cell_timeout.count());
+      }
+      active = alive;
+    }
+
+    // Part events: every sample, in order.
+    for (;;) {
+      const auto taken = part_reader.take_all(std::span(part_events));
+      for (std::size_t i = 0; i < taken.count; ++i) {
+        const cdpr_PartEvent& e = *part_events[i];
+        hmi::PartEvent event;
+        event.set_stamp_ns(static_cast<std::uint64_t>(std::max<std::int64_t>(0, e.stamp_ns)));
+        switch (e.kind) {
+          case cdpr_PART_EVENT_PICKED: event.set_kind(hmi::PART_EVENT_PICKED); break;
+          case cdpr_PART_EVENT_PLACED: event.set_kind(hmi::PART_EVENT_PLACED); break;
+          case cdpr_PART_EVENT_DROPPED: event.set_kind(hmi::PART_EVENT_DROPPED); break;
+        }
+        const std::string plate(dds::view(e.plate_id));
+        const int index = plate_index(cell, plate);
+        event.set_plate_id(index >= 0 ? static_cast<std::uint32_t>(index + 1) : 0);
+        event.set_plate_name(plate);
+        event.set_category(std::string(dds::view(e.category)));
+        const double* pose6 = e.kind == cdpr_PART_EVENT_PLACED ? e.place_pose : e.pick_pose;
+        Pose pose;
+        pose.position = Vec3(pose6[0], pose6[1], pose6[2]);
+        pose.rotation = rotation_from_rpy(pose6[3], pose6[4], pose6[5]);
+        set_pose(pose, *event.mutable_pose());
+        event.set_measured_mass(e.mass);
+        event.set_program_line(static_cast<std::uint32_t>(std::max(0, e.program_line)));
+        if (inputs.motion != nullptr) event.set_program_name(std::string(dds::view(inputs.motion->program_name)));
+        if (auto* s = sink.load()) s->publish_part_event(std::move(event));
+      }
+      if (taken.count < part_events.size()) break;
+    }
+
+    if (!inputs.drive) continue;
+    assembler.assemble(inputs, snapshot);
+    if (snapshot.has_pose_estimate()) {
+      const std::lock_guard lock(state_mutex);
+      shown_pose = pose_of(snapshot.pose_estimate());
+    }
+    if (auto* s = sink.load()) s->publish_snapshot(std::move(snapshot));
+  }
+}
+
+void DdsCellBridge::Impl::queue_plan(const std::string& name, const std::string& text, bool builtin) {
+  if (!options.plan_programs) return;
+  {
+    const std::lock_guard lock(plan_mutex);
+    plan_job = PlanJob{name, text, builtin, ++plan_generation};
+  }
+  plan_wake.notify_one();
+}
+
+void DdsCellBridge::Impl::plan_loop() {
+  for (;;) {
+    PlanJob job;
+    {
+      std::unique_lock lock(plan_mutex);
+      plan_wake.wait(lock, [this] { return plan_stop || plan_job.has_value(); });
+      if (plan_stop) return;
+      job = std::move(*plan_job);
+      plan_job.reset();
+    }
+    Pose start = cell.home;
+    {
+      const std::lock_guard lock(state_mutex);
+      if (shown_pose) start = *shown_pose;
+    }
+    const auto t0 = Clock::now();
+    PlannedPath path = plan_program_path(cell, job.name, job.text, job.builtin, start);
+    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    {
+      const std::lock_guard lock(plan_mutex);
+      if (plan_stop) return;
+      if (job.generation != plan_generation) continue;  // a newer program was loaded meanwhile
+    }
+    hmi::ProgramText program;
+    program.set_name(job.name);
+    program.set_text(job.text);
+    program.set_builtin(job.builtin);
+    for (const auto builtin : builtin_program_names()) program.add_builtin_names(std::string(builtin));
+    if (path.ok) {
+      *program.mutable_planned_path() = std::move(path.points);
+      program.set_planned_duration(path.duration);
+      spdlog::info("gateway: program '{}' planned for the path preview: {} points, {:.1f} s ({:.0f} ms)",
+                   program_stamp_text(job.name), program.planned_path_size(), path.duration, ms);
+    } else {
+      spdlog::info("gateway: program '{}' has no path preview: {}", program_stamp_text(job.name), path.error);
+    }
+    if (auto* s = sink.load()) s->publish_program(std::move(program));
+  }
+}
+
+std::optional<CommandResult> DdsCellBridge::Impl::unavailable(const dds::WriterBase& writer, std::string_view service,
+                                                              bool needs_cell) const {
+  if (!running.load()) {
+    return CommandResult{CommandStatus::unavailable, "the gateway's cell bridge is not running"};
+  }
+  if (needs_cell) {
+    const std::int64_t last = last_drive_ns.load();
+    if (last == 0) return CommandResult{CommandStatus::unavailable, "no DriveState received from the cell yet"};
+    const std::int64_t age_ms = (now_ns() - last) / 1000000;
+    if (age_ms > options.cell_timeout.count()) {
+      return CommandResult{CommandStatus::unavailable, "no DriveState from the cell for " + std::to_string(age_ms) + " ms"};
+    }
+  }
+  if (writer.matched_readers() == 0) {
+    return CommandResult{CommandStatus::unavailable,
+                         "nobody reads " + writer.topic_name() + " (is cdpr-" + std::string(service) + " running?)"};
+  }
+  return std::nullopt;
+}
+
+CommandResult DdsCellBridge::Impl::write_motion(cdpr_MotionRequestKind kind, const std::string& operator_id,
+                                                std::string_view program_name, std::string_view program_text,
+                                                const Pose* target) {
+  dds::OwnedSample<cdpr_MotionRequest> request;
+  request->request_id = next_request_id();
+  request->kind = kind;
+  dds::assign_string(request->program_name, program_name);
+  dds::assign_string(request->program_text, program_text);
+  dds::assign_string(request->operator_id, operator_id);
+  if (target != nullptr) {
+    const Vec3 rpy = rpy_from_rotation(target->rotation);
+    for (int i = 0; i < 3; ++i) {
+      request->target_pose[i] = target->position(i);
+      request->target_pose[3 + i] = rpy(i);
+    }
+  }
+  request->speed_fraction = 0.0;
+  if (motion_writer.write(*request) != dds::WriteResult::ok) {
+    return {CommandStatus::unavailable, "MotionRequest write failed"};
+  }
+  return {};
+}
+
+CommandResult DdsCellBridge::Impl::teleop(const OperatorCommand& command, const hmi::TeleopInput& input) {
+  const std::lock_guard lock(teleop_mutex);
+  const std::string& name = command.issuer.identity.name;
+  if (auto refused = unavailable(teleop_writer, "trajectory", true)) return *refused;
+  if (input.dead_man() && teleop_session != command.issuer.session_id) {
+    if (auto refused = unavailable(motion_writer, "trajectory", true)) return *refused;
+    if (auto result = write_motion(cdpr_MOTION_REQUEST_TELEOP_ON, name); result.status != CommandStatus::accepted) {
+      return result;
+    }
+    teleop_session = command.issuer.session_id;
+    spdlog::info("gateway: teleop on for '{}'", name);
+  }
+  cdpr_TeleopCommand sample{};
+  sample.seq = input.seq();
+  for (int i = 0; i < 6 && i < input.twist_size(); ++i) sample.twist[i] = input.dead_man() ? input.twist(i) : 0.0;
+  sample.dead_man = input.dead_man();
+  copy_bounded(sample.operator_id, sizeof sample.operator_id, name);
+  if (teleop_writer.write(sample) != dds::WriteResult::ok) return {CommandStatus::unavailable, "TeleopCommand write failed"};
+  if (!input.dead_man() && teleop_session) {
+    teleop_session.reset();
+    (void)write_motion(cdpr_MOTION_REQUEST_TELEOP_OFF, name);
+    spdlog::info("gateway: teleop off for '{}'", name);
+  }
+  return {};
+}
+
+CommandResult DdsCellBridge::Impl::magnet(const hmi::MagnetCommand& input) {
+  if (input.index() >= std::min<std::size_t>(cell.magnets.size(), cdpr_MAX_MAGNETS)) {
+    return {CommandStatus::rejected, "magnet " + std::to_string(input.index()) + " does not exist: cell " + cell.name +
+                                         " has " + std::to_string(cell.magnets.size()) + " magnets"};
+  }
+  if (auto refused = unavailable(io_writer, "sim", true)) return *refused;
+  cdpr_IoCommand sample{};
+  sample.request_id = next_request_id();
+  sample.apply_mask = cdpr_IO_APPLY_MAGNETS;
+  sample.magnet_count = static_cast<std::uint8_t>(std::min<std::size_t>(cell.magnets.size(), cdpr_MAX_MAGNETS));
+  {
+    const std::lock_guard lock(state_mutex);
+    magnets_on[input.index()] = input.on();
+    for (std::size_t m = 0; m < sample.magnet_count; ++m) sample.magnet_on[m] = magnets_on[m];
+  }
+  if (io_writer.write(sample) != dds::WriteResult::ok) return {CommandStatus::unavailable, "IoCommand write failed"};
+  return {};
+}
+
+CommandResult DdsCellBridge::Impl::io(const hmi::IoCommand& input) {
+  cdpr_IoCommand sample{};
+  sample.request_id = next_request_id();
+  switch (input.action()) {
+    case hmi::IO_ACTION_WATER_JET:
+      if (!cell.water_jet.present) return {CommandStatus::rejected, "cell " + cell.name + " has no water jet"};
+      sample.apply_mask = cdpr_IO_APPLY_WATER_JET;
+      sample.water_jet_on = input.on();
+      break;
+    case hmi::IO_ACTION_TOOL_AXIS:
+      if (!cell.tool_axis.present) return {CommandStatus::rejected, "cell " + cell.name + " has no tool axis"};
+      sample.apply_mask = cdpr_IO_APPLY_TOOL_AXIS;
+      sample.tool_axis_target = input.on() ? cell.tool_axis.stroke : 0.0;
+      break;
+    default: return {CommandStatus::rejected, "unknown I/O action"};
+  }
+  if (auto refused = unavailable(io_writer, "sim", true)) return *refused;
+  if (io_writer.write(sample) != dds::WriteResult::ok) return {CommandStatus::unavailable, "IoCommand write failed"};
+  return {};
+}
+
+CommandResult DdsCellBridge::Impl::program(const OperatorCommand& command, const hmi::ProgramCommand& input) {
+  const std::string& name = command.issuer.identity.name;
+  if (auto refused = unavailable(motion_writer, "trajectory", true)) return *refused;
+  switch (input.action()) {
+    case hmi::PROGRAM_ACTION_LOAD_TEXT:
+    case hmi::PROGRAM_ACTION_LOAD_BUILTIN: {
+      const bool builtin = input.action() == hmi::PROGRAM_ACTION_LOAD_BUILTIN;
+      std::string text = input.program_text();
+      if (builtin) {
+        const auto builtin_text = builtin_program_text(input.program_name());
+        if (!builtin_text) return {CommandStatus::rejected, "unknown built-in program '" + input.program_name() + "'"};
+        text = std::string(*builtin_text);
+      }
+      auto result = write_motion(cdpr_MOTION_REQUEST_LOAD_PROGRAM, name, input.program_name(), text);
+      if (result.status != CommandStatus::accepted) return result;
+      {
+        const std::lock_guard lock(state_mutex);
+        known_program = input.program_name();
+      }
+      hmi::ProgramText program;
+      program.set_name(input.program_name());
+      program.set_text(text);
+      program.set_builtin(builtin);
+      for (const auto b : builtin_program_names()) program.add_builtin_names(std::string(b));
+      if (auto* s = sink.load()) s->publish_program(std::move(program));
+      queue_plan(input.program_name(), text, builtin);
+      spdlog::info("gateway: '{}' loads program '{}' ({} bytes{})", name, input.program_name(), text.size(),
+                   builtin ? ", built-in" : "");
+      return {};
+    }
+    case hmi::PROGRAM_ACTION_START: return write_motion(cdpr_MOTION_REQUEST_START, name);
+    case hmi::PROGRAM_ACTION_PAUSE: return write_motion(cdpr_MOTION_REQUEST_PAUSE, name);
+    case hmi::PROGRAM_ACTION_RESUME: return write_motion(cdpr_MOTION_REQUEST_RESUME, name);
+    case hmi::PROGRAM_ACTION_ABORT: return write_motion(cdpr_MOTION_REQUEST_ABORT, name);
+    case hmi::PROGRAM_ACTION_HOME: {
+      auto result = write_motion(cdpr_MOTION_REQUEST_HOME, name);
+      if (result.status == CommandStatus::accepted) {
+        const std::lock_guard lock(state_mutex);
+        motion_target = cell.home;
+        motion_homing = true;
+      }
+      return result;
+    }
+    case hmi::PROGRAM_ACTION_MOVE_TO: {
+      const Pose target = pose_of(input.target());
+      auto result = write_motion(cdpr_MOTION_REQUEST_MOVE_TO, name, {}, {}, &target);
+      if (result.status == CommandStatus::accepted) {
+        const std::lock_guard lock(state_mutex);
+        motion_target = target;
+        motion_homing = false;
+      }
+      return result;
+    }
+    default: return {CommandStatus::rejected, "unknown program action"};
+  }
+}
+
+CommandResult DdsCellBridge::Impl::safety(const OperatorCommand& command, const hmi::SafetyCommand& input) {
+  const bool estop = input.action() == hmi::SAFETY_ACTION_ESTOP;
+  if (!estop && input.action() != hmi::SAFETY_ACTION_RESET) return {CommandStatus::rejected, "unknown safety action"};
+  // The e-stop does not need a live cell: it only needs somebody to read it.
+  if (auto refused = unavailable(safety_writer, "safety", !estop)) return *refused;
+  dds::OwnedSample<cdpr_SafetyRequest> request;
+  request->request_id = next_request_id();
+  request->kind = estop ? cdpr_SAFETY_REQUEST_EMERGENCY_STOP : cdpr_SAFETY_REQUEST_RESET;
+  request->category = cdpr_STOP_CATEGORY_NONE;
+  const std::string& operator_name = input.operator_name().empty() ? command.issuer.identity.name : input.operator_name();
+  dds::assign_string(request->operator_id, operator_name);
+  dds::assign_string(request->reason, std::string(estop ? "e-stop" : "reset") + " from the HMI by '" + operator_name +
+                                          "' (gateway session " + std::to_string(command.issuer.session_id) + ")");
+  if (safety_writer.write(*request) != dds::WriteResult::ok) {
+    spdlog::error("gateway: SafetyRequest write failed ({} by '{}')", estop ? "e-stop" : "reset", operator_name);
+    return {CommandStatus::unavailable, "SafetyRequest write failed"};
+  }
+  spdlog::warn("gateway: {} by '{}' forwarded (request {})", estop ? "E-STOP" : "safety reset", operator_name,
+               request->request_id);
+  return {};
+}
+
+CommandResult DdsCellBridge::Impl::submit(const OperatorCommand& command) {
+  try {
+    return std::visit(
+        [&](const auto& payload) -> CommandResult {
+          using T = std::decay_t<decltype(payload)>;
+          if constexpr (std::is_same_v<T, hmi::TeleopInput>) {
+            return teleop(command, payload);
+          } else if constexpr (std::is_same_v<T, hmi::MagnetCommand>) {
+            return magnet(payload);
+          } else if constexpr (std::is_same_v<T, hmi::ProgramCommand>) {
+            return program(command, payload);
+          } else if constexpr (std::is_same_v<T, hmi::SafetyCommand>) {
+            return safety(command, payload);
+          } else {
+            static_assert(std::is_same_v<T, hmi::IoCommand>, "every OperatorCommandPayload alternative is handled");
+            return io(payload);
+          }
+        },
+        command.payload);
+  } catch (const std::exception& error) {
+    spdlog::error("gateway: command of '{}' failed: {}", command.issuer.identity.name, error.what());
+    return {CommandStatus::unavailable, error.what()};
+  }
+}
+
+DdsCellBridge::DdsCellBridge(DdsBridgeOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
+DdsCellBridge::~DdsCellBridge() { impl_->stop(); }
+void DdsCellBridge::start(gateway::CellDataSink& sink) { impl_->start(sink); }
+void DdsCellBridge::stop() { impl_->stop(); }
+CommandResult DdsCellBridge::submit(const OperatorCommand& command) { return impl_->submit(command); }
+const CellModel& DdsCellBridge::cell() const noexcept { return impl_->cell; }
+
+}  // namespace cdpr::gateway_dds

@@ -1,0 +1,255 @@
+// cdpr-gateway --cell against real processes: cdpr-sim (lockstep) and cdpr-control on ROMP, the
+// gateway as its own process, a Foxglove WebSocket client and a DDS probe in the test.
+//  - /cell/snapshot: the pose agrees with SimTruth, tensions are measured, non-zero and agree
+//    with the true tensions; /cell/geometry comes from the cell file;
+//  - an operator's e-stop over the WebSocket appears on DDS as SafetyRequest EMERGENCY_STOP with
+//    the authenticated name;
+//  - a viewer's teleop is refused and nothing is written on TeleopCommand / MotionRequest.
+// There is no cdpr-estimation / cdpr-trajectory here: the test stands in for trajectory with one
+// PlatformSetpoint at the true start pose (control holds it), so the snapshot's pose comes from
+// the setpoint (pose_source SETPOINT) and is checked against the simulation truth.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <span>
+#include <thread>
+#include <vector>
+
+#include "cdpr/integration/dds_probe.hpp"
+#include "cdpr/integration/test_environment.hpp"
+#include "cdpr/integration/test_summary.hpp"
+#include "cdpr/proto/hmi.pb.h"
+#include "cdpr/runtime/dds/owned_sample.hpp"
+#include "cdpr/test/test_cells.hpp"
+#include "example_cell_messages.hpp"
+#include "foxglove_test_client.hpp"
+
+namespace cdpr::integration {
+namespace {
+
+using namespace std::chrono_literals;
+using gateway::testing::FoxgloveTestClient;
+
+constexpr double kPositionTolerance = 0.010;    // [m] snapshot pose vs SimTruth (control holds within ~5 mm)
+constexpr double kAngleTolerance = 0.02;        // [rad]
+constexpr const char* kViewerToken = "viewer-token-0123456789abcdef";
+constexpr const char* kOperatorToken = "operator-token-0123456789abcdef";
+
+launch::ProcessSpec gateway_process(const TestEnvironment& env, const std::filesystem::path& tokens) {
+  launch::ProcessSpec spec = env.service("gateway", {"--bind", "127.0.0.1", "--port", "0", "--tokens", tokens.string(),
+                                                     "--snapshot-rate", "50"});
+  spec.executable = CDPR_GATEWAY_EXECUTABLE;
+  return spec;
+}
+
+// The port from the gateway's "listening on http://127.0.0.1:PORT" log line (0 if not found in time).
+std::uint16_t gateway_port(launch::ProcessGroup& group, std::chrono::seconds timeout) {
+  const auto info = group.info("gateway");
+  const std::regex pattern(R"(listening on http://127\.0\.0\.1:([0-9]+))");
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    for (const auto& log : {info.stdout_log, info.stderr_log}) {
+      std::ifstream file(log);
+      std::stringstream text;
+      text << file.rdbuf();
+      const std::string content = text.str();
+      std::smatch match;
+      if (std::regex_search(content, match, pattern)) return static_cast<std::uint16_t>(std::stoi(match[1]));
+    }
+    std::this_thread::sleep_for(50ms);
+  }
+  return 0;
+}
+
+struct Client {
+  std::unique_ptr<FoxgloveTestClient> client;
+  nlohmann::json advertise;
+};
+
+Client connect(std::uint16_t port, const std::string& token) {
+  Client c;
+  auto result = FoxgloveTestClient::connect(port, token);
+  if (!result.client) {
+    ADD_FAILURE() << "connect failed: " << result.error << " (HTTP " << result.http_status << ")";
+    return c;
+  }
+  c.client = std::move(result.client);
+  EXPECT_TRUE(c.client->read_op("serverInfo", 5s));
+  auto advertise = c.client->read_op("advertise", 5s);
+  EXPECT_TRUE(advertise);
+  if (advertise) c.advertise = *advertise;
+  return c;
+}
+
+double angle_between(const hmi::Quaternion& q, const double (&wxyz)[4]) {
+  const Eigen::Quaterniond a(q.w(), q.x(), q.y(), q.z());
+  const Eigen::Quaterniond b(wxyz[0], wxyz[1], wxyz[2], wxyz[3]);
+  return a.normalized().angularDistance(b.normalized());
+}
+
+TEST(GatewayDdsBridge, SnapshotEstopAndViewerTeleopAgainstSimAndControl) {
+  const CellModel& cell = test::cell("romp");
+  TestSummary summary;
+  TestEnvironment env("romp");
+  const auto tokens = env.log_directory() / "gateway.tokens";
+  std::ofstream(tokens) << "viewer vera " << kViewerToken << "\noperator olga " << kOperatorToken << "\n";
+
+  launch::ProcessGroup group(env.group_options());
+  group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 200}));
+  group.start(env.service("control", {"--architecture", "PCE", "--known-mass", std::to_string(cell.platform.mass)}));
+  group.start(gateway_process(env, tokens));
+  const auto ready = group.wait_ready({"sim", "control", "gateway"}, kReadyTimeout);
+  ASSERT_TRUE(ready) << ready.message;
+
+  DdsProbe probe(env);
+  auto truths = probe.reader<cdpr_SimTruth>(2048);  // deep: the truth of the snapshot's own cycle
+  auto safety_requests = probe.reader<cdpr_SafetyRequest>(8);
+  auto teleop_commands = probe.reader<cdpr_TeleopCommand>(8);
+  auto motion_requests = probe.reader<cdpr_MotionRequest>(8);
+  auto setpoints = probe.writer<cdpr_PlatformSetpoint>();
+
+  // Stand-in for cdpr-trajectory: hold the true start pose.
+  ASSERT_TRUE(truths.wait_for_data(kDiscoveryTimeout)) << "no SimTruth";
+  cdpr_SimTruth truth{};
+  ASSERT_GT(truths.take_latest(truth).count, 0U);
+  ASSERT_TRUE(setpoints.wait_for_readers(2, kDiscoveryTimeout)) << "control and gateway should read PlatformSetpoint";
+  cdpr_PlatformSetpoint setpoint{};
+  setpoint.cycle = truth.cycle;
+  for (int i = 0; i < 3; ++i) setpoint.position[i] = truth.position[i];
+  for (int i = 0; i < 4; ++i) setpoint.orientation[i] = truth.orientation[i];
+  setpoint.mode = cdpr_MOTION_MODE_HOLD;
+  ASSERT_EQ(setpoints.write(setpoint), dds::WriteResult::ok);
+  ASSERT_TRUE(setpoints.wait_for_acknowledgments(5s));
+
+  const std::uint16_t port = gateway_port(group, 15s);
+  ASSERT_NE(port, 0) << "no 'listening on' line in the gateway log";
+  summary["gateway_port"] = port;
+
+  // --- /cell/geometry and /cell/snapshot ------------------------------------------------------
+  Client op = connect(port, kOperatorToken);
+  ASSERT_TRUE(op.client);
+  const std::uint32_t snapshot_channel = FoxgloveTestClient::channel_id(op.advertise, "/cell/snapshot");
+  const std::uint32_t geometry_channel = FoxgloveTestClient::channel_id(op.advertise, "/cell/geometry");
+  ASSERT_NE(snapshot_channel, 0U);
+  ASSERT_NE(geometry_channel, 0U);
+  ASSERT_TRUE(op.client->subscribe(2, geometry_channel));
+  const auto geometry_data = op.client->read_message_data(2, 5s);
+  ASSERT_TRUE(geometry_data) << "no /cell/geometry";
+  hmi::CellGeometry geometry;
+  ASSERT_TRUE(geometry.ParseFromString(geometry_data->payload));
+  EXPECT_EQ(geometry.cell_name(), cell.name);
+  ASSERT_EQ(geometry.cables_size(), kCableCount);
+  EXPECT_NEAR(geometry.cables(0).exit_point().x(), cell.exit_points(0, 0), 1e-12);
+  EXPECT_EQ(geometry.magnets_size(), static_cast<int>(cell.magnets.size()));
+
+  ASSERT_TRUE(op.client->subscribe(1, snapshot_channel));
+  hmi::CellSnapshot snapshot;
+  bool found = false;
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  int snapshots = 0;
+  while (!found && std::chrono::steady_clock::now() < deadline) {
+    const auto data = op.client->read_message_data(1, 2s);
+    if (!data) continue;
+    ASSERT_TRUE(snapshot.ParseFromString(data->payload));
+    ++snapshots;
+    // Every input of this test's cell present: the setpoint pose, control figures, measured tensions.
+    found = snapshot.pose_source() == hmi::POSE_SOURCE_SETPOINT && snapshot.cycle() > setpoint.cycle + 50 &&
+            snapshot.has_control() && snapshot.cables_size() == kCableCount && snapshot.cables(0).tension_measured();
+  }
+  ASSERT_TRUE(found) << "no snapshot with the setpoint pose, control figures and measured tensions after "
+                     << snapshots << " snapshots (last: cycle " << snapshot.cycle() << ", control "
+                     << snapshot.has_control() << ")";
+  // The truth of the snapshot's cycle (or the nearest one kept): no timing in the comparison.
+  {
+    std::vector<cdpr_SimTruth> history(2048);
+    std::uint64_t best = ~0ULL;
+    for (;;) {
+      const auto taken = truths.take_all(std::span(history));
+      for (std::size_t i = 0; i < taken.count; ++i) {
+        const std::uint64_t c = history[i].cycle;
+        const std::uint64_t distance = c > snapshot.cycle() ? c - snapshot.cycle() : snapshot.cycle() - c;
+        if (distance < best) {
+          best = distance;
+          truth = history[i];
+        }
+      }
+      if (taken.count < history.size()) break;
+    }
+    summary["truth_cycle_distance"] = best;
+  }
+  EXPECT_TRUE(snapshot.simulated());
+  const auto& p = snapshot.pose_estimate().position();
+  const double position_error =
+      std::hypot(p.x() - truth.position[0], p.y() - truth.position[1], p.z() - truth.position[2]);
+  const double angle_error = angle_between(snapshot.pose_estimate().orientation(), truth.orientation);
+  EXPECT_LT(position_error, kPositionTolerance) << "[m] snapshot pose vs SimTruth";
+  EXPECT_LT(angle_error, kAngleTolerance) << "[rad] snapshot orientation vs SimTruth";
+  ASSERT_EQ(snapshot.cables_size(), kCableCount);
+  double max_tension_error = 0.0;
+  for (int i = 0; i < kCableCount; ++i) {
+    const auto& c = snapshot.cables(i);
+    EXPECT_TRUE(c.tension_measured()) << "cable " << i + 1;
+    EXPECT_GT(c.tension(), cell.tension.min * 0.5) << "cable " << i + 1;
+    EXPECT_NEAR(c.tension(), truth.tension[i], 0.1 * truth.tension[i] + 5.0 * cell.force_sensors.noise_sigma + 1.0)
+        << "cable " << i + 1;
+    max_tension_error = std::max(max_tension_error, std::abs(c.tension() - truth.tension[i]));
+    EXPECT_DOUBLE_EQ(c.tension_max(), cell.tension.max);
+    const auto& d = c.direction();
+    EXPECT_NEAR(std::sqrt(d.x() * d.x() + d.y() * d.y() + d.z() * d.z()), 1.0, 1e-9);
+    EXPECT_TRUE(c.has_tangent_point());
+    EXPECT_GT(c.length(), 0.0);
+  }
+  EXPECT_EQ(snapshot.safety().state(), hmi::SAFETY_STATE_UNKNOWN);  // no cdpr-safety in this test
+  EXPECT_EQ(snapshot.motion().state(), hmi::MOTION_STATE_UNKNOWN);  // no cdpr-trajectory
+  EXPECT_EQ(snapshot.plates_size(), static_cast<int>(cell.plates.size()));
+  EXPECT_TRUE(snapshot.has_control());
+  summary["snapshots_read"] = snapshots;
+  summary["position_error_m"] = position_error;
+  summary["angle_error_rad"] = angle_error;
+  summary["max_tension_error_n"] = max_tension_error;
+  summary["snapshot_cycle"] = snapshot.cycle();
+  summary["truth_cycle"] = truth.cycle;
+
+  // --- viewer teleop: refused, nothing on DDS ---------------------------------------------------
+  Client viewer = connect(port, kViewerToken);
+  ASSERT_TRUE(viewer.client);
+  ASSERT_TRUE(viewer.client->advertise(1, "/operator/teleop", "cdpr.hmi.TeleopInput"));
+  ASSERT_TRUE(viewer.client->publish(1, gateway::testing::example_teleop(1, true)));
+  const auto status = viewer.client->read_op("status", 5s);
+  ASSERT_TRUE(status) << "no status message for the viewer's teleop";
+  EXPECT_EQ(status->at("level"), 2);
+  EXPECT_NE(status->at("message").get<std::string>().find("operator or maintainer role"), std::string::npos)
+      << status->at("message");
+  EXPECT_FALSE(teleop_commands.wait_for_data(1s)) << "a TeleopCommand was written for a viewer";
+  EXPECT_FALSE(motion_requests.wait_for_data(100ms)) << "a MotionRequest was written for a viewer";
+
+  // --- operator e-stop: SafetyRequest on DDS ------------------------------------------------------
+  ASSERT_TRUE(safety_requests.wait_for_writers(1, kDiscoveryTimeout)) << "the gateway's SafetyRequest writer";
+  ASSERT_TRUE(op.client->advertise(3, "/operator/safety", "cdpr.hmi.SafetyCommand"));
+  ASSERT_TRUE(op.client->publish(3, gateway::testing::example_safety_command(hmi::SAFETY_ACTION_ESTOP)));
+  ASSERT_TRUE(safety_requests.wait_for_data(5s)) << "no SafetyRequest after the e-stop";
+  dds::OwnedSample<cdpr_SafetyRequest> request;
+  ASSERT_GT(safety_requests.take_latest(request).count, 0U);
+  EXPECT_EQ(request->kind, cdpr_SAFETY_REQUEST_EMERGENCY_STOP);
+  EXPECT_EQ(dds::view(request->operator_id), "olga");
+  EXPECT_GT(request->request_id, 0U);
+  summary["estop_reason"] = std::string(dds::view(request->reason));
+
+  op.client.reset();
+  viewer.client.reset();
+  const auto forced = group.stop_all();
+  EXPECT_TRUE(std::find(forced.begin(), forced.end(), "gateway") == forced.end()) << "the gateway needed SIGKILL";
+  const auto info = group.info("gateway");
+  ASSERT_TRUE(info.exit_code.has_value()) << "gateway did not exit normally";
+  EXPECT_EQ(*info.exit_code, 0);
+}
+
+}  // namespace
+}  // namespace cdpr::integration

@@ -1,0 +1,68 @@
+#pragma once
+// Command line of cdpr-launch (deploy/run): which cell, how the simulation is paced, what to run,
+// the experiment overrides handed to the services, and where the run's files go.
+//
+//   deploy/run CELL [--lockstep|--realtime] [--program NAME|FILE] [--load M0|M1|M2|MP...]
+//              [--duration s] [--report PATH.json] [--headless] [--port N]
+//              [--architecture PC1|PC2|PC2+|PC3|PCE|TC1|TC2] [--controller PD|SML]
+//              [--tda barycenter|sotda] [--nu NU] [--known-mass KG]
+//              [--estimator-model points|pulleys] [--estimator-source sensors|torques|raw-torques]
+//              [--require-reset] [--restart-services] [--record] [--run-dir DIR] [--domain N] [--log-level LEVEL] [--print-plan]
+//
+// CELL is a reference cell name (romp, rowc: deploy/cells/<name>.textproto) or a cell file.
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace CLI {
+class App;
+}
+
+namespace cdpr::launcher {
+
+enum class Pacing : std::uint8_t { realtime, lockstep };
+
+struct LaunchOptions {
+  std::string cell{"romp"};                  // reference cell name or cell file
+  Pacing pacing{Pacing::realtime};
+  std::string program;                       // built-in program name or G-code file; empty = none
+  std::string load;                          // sim --load (M0 = the platform alone)
+  std::optional<double> duration;            // [s] drive time to run (default: the program's end)
+  std::filesystem::path report;              // report JSON; empty = <run dir>/report.json
+  bool headless{false};                      // no gateway / HMI
+  std::uint16_t port{8765};                  // gateway HTTP + WebSocket port
+  std::filesystem::path tokens_file;         // gateway tokens; empty = generated in the run dir
+  std::optional<std::string> architecture;   // control overrides (cdpr-control flags)
+  std::optional<std::string> controller;
+  std::optional<std::string> tda;
+  std::optional<double> nu;
+  std::optional<double> known_mass;          // [kg] total moving mass for PC2+/PCE/TC1/TC2
+  std::optional<std::string> estimator_model;   // cdpr-estimation --model
+  std::optional<std::string> estimator_source;  // cdpr-estimation --source
+  std::string calibration_file;              // calibration file given to every service
+  bool require_reset{false};                 // keep the power-on interlock until an operator resets
+  bool record{false};                        // also run cdpr-recorder into <run dir>/recordings
+  bool restart_services{false};              // restart a service that exits (not the sim), like
+                                             // compose's restart policy; the safety latch stays
+  std::filesystem::path run_dir;             // logs, report, parts log; empty = runs/<cell>-<time>
+  std::optional<std::uint32_t> domain_id;    // DDS domain (default: CDPR_DOMAIN, else 0)
+  std::string partition;                     // DDS partition (default: the cell name)
+  std::string log_level{"info"};
+  std::filesystem::path bin_dir;             // where the service executables are; empty = found
+  double ready_timeout_s{60.0};              // [s] process start to READY
+  bool print_plan{false};                    // print the process list and exit
+  bool json_plan{false};                     // ... as JSON
+  bool container_paths{false};               // ... with the container paths of deploy/compose.yaml
+};
+
+// Registers the options on `app` (CELL as the first positional argument).
+void add_launch_options(CLI::App& app, LaunchOptions& options);
+
+// Checks the values that CLI11 cannot (override spellings, ranges). Throws std::invalid_argument
+// naming the option and the value.
+void validate(const LaunchOptions& options);
+
+}  // namespace cdpr::launcher

@@ -1,0 +1,92 @@
+#include "cdpr/launcher/launch_options.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+#include <string_view>
+
+namespace cdpr::launcher {
+namespace {
+
+template <std::size_t N>
+void check_choice(std::string_view option, const std::optional<std::string>& value,
+                  const std::array<std::string_view, N>& allowed) {
+  if (!value) return;
+  if (std::find(allowed.begin(), allowed.end(), *value) != allowed.end()) return;
+  std::string list;
+  for (const std::string_view choice : allowed) {
+    if (!list.empty()) list += "|";
+    list += choice;
+  }
+  throw std::invalid_argument(std::string(option) + " '" + *value + "': expected " + list);
+}
+
+}  // namespace
+
+void add_launch_options(CLI::App& app, LaunchOptions& options) {
+  app.add_option("cell", options.cell, "cell: romp, rowc or a cell file (textproto)")->capture_default_str();
+  app.add_flag_callback("--lockstep", [&options] { options.pacing = Pacing::lockstep; },
+                        "simulation paced by the controller (as fast as the services go; experiments)");
+  app.add_flag_callback("--realtime", [&options] { options.pacing = Pacing::realtime; },
+                        "simulation paced by the wall clock (default)");
+  app.add_option("--program", options.program, "built-in program name or G-code file to run once ready");
+  app.add_option("--load", options.load, "load attached at start: M0 (platform alone), a plate id (M1, M2) or a named load");
+  app.add_option("--duration", options.duration, "[s] drive time to run (default: until the program ends, or Ctrl-C)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--report", options.report, "report JSON (default: <run dir>/report.json)");
+  app.add_flag("--headless", options.headless, "no gateway and HMI");
+  app.add_option("--port", options.port, "gateway HTTP + WebSocket port")->capture_default_str();
+  app.add_option("--tokens", options.tokens_file, "gateway token file (default: generated in the run directory)");
+  app.add_option("--architecture", options.architecture, "control architecture override: PC1|PC2|PC2+|PC3|PCE|TC1|TC2");
+  app.add_option("--controller", options.controller, "controller override: PD|SML");
+  app.add_option("--tda", options.tda, "tension distribution override: barycenter|sotda|closed-form|closed-form-improved|pinv");
+  app.add_option("--nu", options.nu, "SOTDA intermediate solution nu in [0, 1)");
+  app.add_option("--known-mass", options.known_mass, "[kg] total moving mass known to PC2+, PCE, TC1, TC2");
+  app.add_option("--estimator-model", options.estimator_model, "payload estimator model override: points|pulleys");
+  app.add_option("--estimator-source", options.estimator_source, "payload tension source override: sensors|torques|raw-torques");
+  app.add_option("--calibration", options.calibration_file, "calibration file given to every service")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--require-reset", options.require_reset,
+               "keep the power-on interlock: the cell stays STOPPED until a maintainer resets it");
+  app.add_flag("--record", options.record,
+               "record the cell's topics into MCAP files in <run dir>/recordings (cdpr-recorder)");
+  app.add_flag("--restart-services", options.restart_services,
+               "restart a service that exits (not the sim) 2 s later; the cell stays stopped until a reset");
+  app.add_option("--run-dir", options.run_dir, "directory of the run's logs and report (default: runs/<cell>-<time>)");
+  app.add_option("--domain", options.domain_id, "DDS domain id (default: $CDPR_DOMAIN, else 0)")->check(CLI::Range(0, 232));
+  app.add_option("--partition", options.partition, "DDS partition (default: the cell name)");
+  app.add_option("--log-level", options.log_level, "trace|debug|info|warn|error|critical|off")->capture_default_str();
+  app.add_option("--bin-dir", options.bin_dir, "directory tree of the service executables (default: next to cdpr-launch)");
+  app.add_option("--ready-timeout", options.ready_timeout_s, "[s] longest wait for the services to be ready")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_flag("--print-plan", options.print_plan, "print the processes and their command lines, start nothing");
+  app.add_flag("--json", options.json_plan, "with --print-plan: as JSON");
+  app.add_flag("--container-paths", options.container_paths,
+               "with --print-plan: the paths inside the containers of deploy/compose.yaml");
+}
+
+void validate(const LaunchOptions& options) {
+  check_choice("--architecture", options.architecture,
+               std::array<std::string_view, 7>{"PC1", "PC2", "PC2+", "PC3", "PCE", "TC1", "TC2"});
+  check_choice("--controller", options.controller, std::array<std::string_view, 2>{"PD", "SML"});
+  check_choice("--tda", options.tda,
+               std::array<std::string_view, 5>{"barycenter", "sotda", "closed-form", "closed-form-improved", "pinv"});
+  check_choice("--estimator-model", options.estimator_model, std::array<std::string_view, 2>{"points", "pulleys"});
+  check_choice("--estimator-source", options.estimator_source,
+               std::array<std::string_view, 3>{"sensors", "torques", "raw-torques"});
+  if (options.nu && !(*options.nu >= 0.0 && *options.nu < 1.0)) {
+    throw std::invalid_argument("--nu " + std::to_string(*options.nu) + ": expected a value in [0, 1)");
+  }
+  if (options.known_mass && !(*options.known_mass > 0.0 && std::isfinite(*options.known_mass))) {
+    throw std::invalid_argument("--known-mass " + std::to_string(*options.known_mass) + ": expected a mass > 0 kg");
+  }
+  const std::array<std::string_view, 7> levels{"trace", "debug", "info", "warn", "error", "critical", "off"};
+  if (std::find(levels.begin(), levels.end(), options.log_level) == levels.end()) {
+    throw std::invalid_argument("--log-level '" + options.log_level + "': expected trace|debug|info|warn|error|critical|off");
+  }
+}
+
+}  // namespace cdpr::launcher

@@ -1,0 +1,116 @@
+#include "cdpr/launcher/service_plan.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <sstream>
+
+namespace cdpr::launcher {
+namespace {
+
+std::string number_text(double value) {
+  std::ostringstream text;
+  text.precision(10);
+  text << value;
+  return text.str();
+}
+
+void add(std::vector<std::string>& arguments, const std::string& flag, const std::optional<std::string>& value) {
+  if (value) {
+    arguments.push_back(flag);
+    arguments.push_back(*value);
+  }
+}
+
+void add(std::vector<std::string>& arguments, const std::string& flag, const std::optional<double>& value) {
+  if (value) {
+    arguments.push_back(flag);
+    arguments.push_back(number_text(*value));
+  }
+}
+
+}  // namespace
+
+PlanPaths container_plan_paths() {
+  return {"/etc/cdpr/cell.textproto", "/var/lib/cdpr/run", "/run/secrets/gateway_tokens", "/opt/cdpr/share/cdpr/hmi"};
+}
+
+std::vector<ServiceLaunch> service_plan(const LaunchOptions& options, const PlanPaths& paths,
+                                        std::uint32_t domain_id, const std::string& partition) {
+  const auto common = [&](const std::string& name) {
+    std::vector<std::string> arguments{"--cell",      paths.cell_file.string(), "--domain", std::to_string(domain_id),
+                                       "--partition", partition,                "--log-level", options.log_level};
+    if (!options.calibration_file.empty() && name != "gateway" && name != "recorder") {
+      arguments.push_back("--calibration");
+      arguments.push_back(options.calibration_file);
+    }
+    return arguments;
+  };
+
+  std::vector<ServiceLaunch> plan;
+
+  ServiceLaunch sim{"sim", "cdpr-sim", common("sim")};
+  sim.arguments.insert(sim.arguments.end(),
+                       {"--mode", options.pacing == Pacing::lockstep ? "lockstep" : "realtime", "--require-safety"});
+  if (!options.load.empty()) {
+    sim.arguments.push_back("--load");
+    sim.arguments.push_back(options.load);
+  }
+  plan.push_back(std::move(sim));
+
+  ServiceLaunch safety{"safety", "cdpr-safety", common("safety")};
+  // Supervised: every service of the plan (the gateway only when it runs).
+  safety.arguments.insert(safety.arguments.end(),
+                          {"--services", options.headless ? "drives,control,trajectory,estimation"
+                                                          : "drives,control,trajectory,estimation,gateway"});
+  if (!options.require_reset) safety.arguments.push_back("--auto-reset-at-start");
+  plan.push_back(std::move(safety));
+
+  ServiceLaunch estimation{"estimation", "cdpr-estimation", common("estimation")};
+  add(estimation.arguments, "--model", options.estimator_model);
+  add(estimation.arguments, "--source", options.estimator_source);
+  plan.push_back(std::move(estimation));
+
+  ServiceLaunch control{"control", "cdpr-control", common("control")};
+  add(control.arguments, "--architecture", options.architecture);
+  add(control.arguments, "--controller", options.controller);
+  add(control.arguments, "--tda", options.tda);
+  add(control.arguments, "--nu", options.nu);
+  add(control.arguments, "--known-mass", options.known_mass);
+  plan.push_back(std::move(control));
+
+  ServiceLaunch trajectory{"trajectory", "cdpr-trajectory", common("trajectory")};
+  if (!paths.run_dir.empty()) {
+    trajectory.arguments.push_back("--parts-log");
+    trajectory.arguments.push_back((paths.run_dir / "parts.jsonl").string());
+  }
+  plan.push_back(std::move(trajectory));
+
+  if (options.record) {
+    ServiceLaunch recorder{"recorder", "cdpr-recorder", common("recorder")};
+    recorder.arguments.insert(recorder.arguments.end(),
+                              {"--out", (paths.run_dir / "recordings").string(), "--max-file-mb", "256", "--max-file-s",
+                               "600", "--max-total-mb", "4096"});
+    plan.push_back(std::move(recorder));
+  }
+
+  if (!options.headless) {
+    ServiceLaunch gateway{"gateway", "cdpr-gateway", common("gateway")};
+    gateway.arguments.insert(gateway.arguments.end(), {"--port", std::to_string(options.port)});
+    if (!paths.hmi_dir.empty()) gateway.arguments.insert(gateway.arguments.end(), {"--hmi-dir", paths.hmi_dir.string()});
+    if (!paths.tokens_file.empty()) {
+      gateway.arguments.insert(gateway.arguments.end(), {"--tokens", paths.tokens_file.string()});
+    }
+    plan.push_back(std::move(gateway));
+  }
+  return plan;
+}
+
+std::string plan_json(const std::vector<ServiceLaunch>& plan) {
+  nlohmann::json services = nlohmann::json::array();
+  for (const ServiceLaunch& service : plan) {
+    services.push_back({{"name", service.name}, {"executable", service.executable}, {"arguments", service.arguments}});
+  }
+  return nlohmann::json{{"services", services}}.dump(2);
+}
+
+}  // namespace cdpr::launcher

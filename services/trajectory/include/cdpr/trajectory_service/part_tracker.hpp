@@ -1,0 +1,89 @@
+#pragma once
+// Part traceability of pick-and-place (ROCKET brief): from the magnets' holding flags of IoState,
+// a pick is the rising edge of "any magnet holding", a place the falling edge while the magnets
+// are commanded off, a drop the falling edge while a magnet is still commanded on. The plate is the
+// cell plate whose top-face centre is nearest (in x, y) to the platform at the pick; the mass and
+// centre of mass are those of the change of PayloadEstimate across the pick (the first valid
+// estimate at least `settle` after the pick, or the last one at the timeout).
+// Pure logic (no DDS, no I/O); called on events, never per cycle with allocation.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "cdpr/model/cell_model.hpp"
+
+namespace cdpr::trajectory_service {
+
+enum class PartEventKind : std::uint8_t { kPicked, kPlaced, kDropped };
+[[nodiscard]] const char* to_string(PartEventKind kind);  // "picked", "placed", "dropped"
+
+struct PartRecord {
+  std::uint64_t id = 0;
+  PartEventKind kind = PartEventKind::kPicked;
+  std::uint64_t cycle = 0;        // drive cycle of the event
+  std::int64_t stamp_ns = 0;      // [ns] drive stamp
+  std::string plate_id;           // "" if no plate of the cell is near
+  std::string category;
+  double mass = 0.0;              // [kg] estimated plate mass (0 when no estimate)
+  bool mass_estimated = false;    // a PayloadEstimate change gave the mass
+  Vec3 center_of_mass = Vec3::Zero();  // [m] plate centre of mass in F_p
+  Pose pick_pose;
+  std::optional<Pose> place_pose;
+  int program_line = 0;
+};
+
+struct PayloadSample {
+  std::uint64_t cycle = 0;
+  double mass = 0.0;               // [kg] total
+  Vec3 center_of_mass = Vec3::Zero();  // [m] F_p
+};
+
+class PartTracker {
+ public:
+  struct Options {
+    double settle = 0.5;   // [s] after the pick before the estimate is used
+    double timeout = 5.0;  // [s] after the pick: publish with what is known
+  };
+  PartTracker(const CellModel& cell, double rate_hz, Options options);
+  explicit PartTracker(const CellModel& cell, double rate_hz) : PartTracker(cell, rate_hz, Options{}) {}
+
+  // A valid PayloadEstimate (call whenever one arrives).
+  void on_payload(const PayloadSample& sample);
+  // Every cycle with the holding / commanded state (cheap when nothing changes). `pose` is
+  // evaluated only on an edge. Returns a record when an event completes (PICKED after the settle
+  // time, PLACED / DROPPED at the edge).
+  template <class PoseFn>
+  std::optional<PartRecord> update(std::uint64_t cycle, std::int64_t stamp_ns, bool holding,
+                                   bool commanded_on, int program_line, PoseFn&& pose) {
+    std::optional<PartRecord> out;
+    if (holding && !holding_) {
+      start_pick(cycle, stamp_ns, pose(), program_line);
+    } else if (!holding && holding_) {
+      out = finish(cycle, stamp_ns, pose(), commanded_on, program_line);
+    }
+    holding_ = holding;
+    if (!out) out = poll_pick(cycle);
+    return out;
+  }
+  [[nodiscard]] bool holding() const { return holding_; }
+
+ private:
+  void start_pick(std::uint64_t cycle, std::int64_t stamp_ns, const Pose& pose, int line);
+  std::optional<PartRecord> poll_pick(std::uint64_t cycle);
+  std::optional<PartRecord> finish(std::uint64_t cycle, std::int64_t stamp_ns, const Pose& pose,
+                                   bool commanded_on, int line);
+  void estimate(PartRecord& record) const;
+
+  const CellModel* cell_;
+  double rate_;
+  Options options_;
+  bool holding_ = false;
+  std::optional<PayloadSample> before_;  // last valid estimate while nothing was held
+  std::optional<PayloadSample> latest_;  // last valid estimate
+  std::optional<PartRecord> current_;    // the part on the magnets
+  bool pick_published_ = true;
+  std::uint64_t next_id_ = 1;
+};
+
+}  // namespace cdpr::trajectory_service

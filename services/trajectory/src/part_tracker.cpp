@@ -1,0 +1,85 @@
+#include "cdpr/trajectory_service/part_tracker.hpp"
+
+#include <cmath>
+#include <limits>
+
+namespace cdpr::trajectory_service {
+
+const char* to_string(PartEventKind kind) {
+  switch (kind) {
+    case PartEventKind::kPicked: return "picked";
+    case PartEventKind::kPlaced: return "placed";
+    case PartEventKind::kDropped: return "dropped";
+  }
+  return "unknown";
+}
+
+PartTracker::PartTracker(const CellModel& cell, double rate_hz, Options options)
+    : cell_(&cell), rate_(rate_hz), options_(options) {}
+
+void PartTracker::on_payload(const PayloadSample& sample) {
+  latest_ = sample;
+  if (!holding_) before_ = sample;
+}
+
+void PartTracker::start_pick(std::uint64_t cycle, std::int64_t stamp_ns, const Pose& pose, int line) {
+  PartRecord r;
+  r.id = next_id_++;
+  r.kind = PartEventKind::kPicked;
+  r.cycle = cycle;
+  r.stamp_ns = stamp_ns;
+  r.pick_pose = pose;
+  r.program_line = line;
+  double best = std::numeric_limits<double>::infinity();
+  for (const Plate& plate : cell_->plates) {
+    const double d = (plate.position.head<2>() - pose.position.head<2>()).norm();
+    if (d < best && d <= std::max(0.5 * plate.size.head<2>().norm(), 0.05)) {
+      best = d;
+      r.plate_id = plate.id;
+      r.category = plate.category;
+    }
+  }
+  current_ = std::move(r);
+  pick_published_ = false;
+}
+
+void PartTracker::estimate(PartRecord& record) const {
+  if (!before_ || !latest_ || latest_->cycle <= before_->cycle) return;
+  const double m = latest_->mass - before_->mass;
+  if (!(m > 0.0) || !std::isfinite(m)) return;
+  record.mass = m;
+  record.mass_estimated = true;
+  record.center_of_mass = (latest_->mass * latest_->center_of_mass - before_->mass * before_->center_of_mass) / m;
+}
+
+std::optional<PartRecord> PartTracker::poll_pick(std::uint64_t cycle) {
+  if (pick_published_ || !current_) return std::nullopt;
+  const auto settle = static_cast<std::uint64_t>(std::llround(options_.settle * rate_));
+  const auto timeout = static_cast<std::uint64_t>(std::llround(options_.timeout * rate_));
+  const bool settled = latest_ && latest_->cycle >= current_->cycle + settle;
+  if (!settled && cycle < current_->cycle + timeout) return std::nullopt;
+  estimate(*current_);
+  pick_published_ = true;
+  return current_;
+}
+
+std::optional<PartRecord> PartTracker::finish(std::uint64_t cycle, std::int64_t stamp_ns, const Pose& pose,
+                                              bool commanded_on, int line) {
+  if (!current_) return std::nullopt;
+  if (!pick_published_) {
+    estimate(*current_);
+    pick_published_ = true;
+  }
+  PartRecord r = *current_;
+  r.id = next_id_++;
+  r.kind = commanded_on ? PartEventKind::kDropped : PartEventKind::kPlaced;
+  r.cycle = cycle;
+  r.stamp_ns = stamp_ns;
+  r.place_pose = pose;
+  r.program_line = line;
+  current_.reset();
+  before_.reset();  // the next pick's reference is the first estimate after this release
+  return r;
+}
+
+}  // namespace cdpr::trajectory_service

@@ -1,0 +1,315 @@
+#!/usr/bin/env node
+// Browser steps of the HMI end-to-end tests (tests/e2e/hmi_e2e_test.cpp starts this script as a
+// child process with a bounded timeout while it watches the cell over DDS). One step per run:
+//
+//   node tests/e2e/hmi_steps.mjs STEP --url http://127.0.0.1:PORT/ --screenshots DIR [--gcode FILE]
+//        [--hold-ms MS] [--after-ms MS] [--timeout-ms MS]
+//   token: $CDPR_E2E_TOKEN (kept out of the command line); Chromium: $CDPR_CHROMIUM or /usr/bin/chromium
+//
+// Steps:
+//   render      page loads, connects, the 3D canvas is not blank, cables in tension colours
+//   joystick    Space held (dead-man) + planar joystick dragged to +x for --hold-ms, then Space let
+//               go with the stick still deflected for --after-ms, then the stick released
+//   estop       clicks the e-stop, waits for the safety panel to show a stop and its causes
+//   gcode-error puts the text of --gcode into the editor, "Send edited", waits for the error line
+//   viewer      (viewer token) every operator control disabled, read-only note, e-stop enabled;
+//               then tries the dead-man + joystick anyway (the test checks nothing moves)
+//
+// Output: JSON lines on stdout: {"event": NAME, "t_ms": Date.now(), ...} at each action (the test
+// lines them up with its DDS samples by wall clock), then one {"result": {...}, "ok": bool}.
+// Exit status 0 when ok, 1 when a check failed, 2 on bad usage.
+import { readFileSync, mkdirSync } from "node:fs";
+import path from "node:path";
+import { fileURLToPath } from "node:url";
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+// The HMI's own helper (imports playwright-core from hmi/node_modules).
+const { launchBrowser, newHmiPage, nonBackgroundPixels, waitForConnected, dragJoystick } = await import(
+  path.join(here, "..", "..", "hmi", "tests", "browser.mjs")
+);
+
+const LEVEL_COLOURS = { ok: [0x2e, 0xcc, 0x71], near: [0xff, 0xb0, 0x00], limit: [0xff, 0x3b, 0x30] };
+const STEPS = new Set(["render", "joystick", "estop", "gcode-error", "viewer"]);
+
+function parseArgs(argv) {
+  const options = { holdMs: 3000, afterMs: 2500, timeoutMs: 90_000, gcode: null, url: null, screenshots: null };
+  const positional = [];
+  for (let i = 0; i < argv.length; ++i) {
+    const arg = argv[i];
+    const next = () => {
+      if (i + 1 >= argv.length) throw new Error(`${arg} needs a value`);
+      return argv[++i];
+    };
+    if (arg === "--url") options.url = next();
+    else if (arg === "--screenshots") options.screenshots = next();
+    else if (arg === "--gcode") options.gcode = next();
+    else if (arg === "--hold-ms") options.holdMs = Number(next());
+    else if (arg === "--after-ms") options.afterMs = Number(next());
+    else if (arg === "--timeout-ms") options.timeoutMs = Number(next());
+    else if (arg.startsWith("--")) throw new Error(`unknown option ${arg}`);
+    else positional.push(arg);
+  }
+  if (positional.length !== 1 || !STEPS.has(positional[0])) throw new Error(`expected one STEP of ${[...STEPS].join(", ")}`);
+  if (!options.url || !options.screenshots) throw new Error("--url and --screenshots are required");
+  if (positional[0] === "gcode-error" && !options.gcode) throw new Error("gcode-error needs --gcode FILE");
+  options.step = positional[0];
+  return options;
+}
+
+let options;
+try {
+  options = parseArgs(process.argv.slice(2));
+} catch (error) {
+  console.error(`hmi_steps.mjs: ${error.message}`);
+  process.exit(2);
+}
+
+const emit = (event, extra = {}) => console.log(JSON.stringify({ event, t_ms: Date.now(), ...extra }));
+const testId = (id) => `[data-testid="${id}"]`;
+mkdirSync(options.screenshots, { recursive: true });
+const shot = async (page, name) => {
+  const file = path.join(options.screenshots, `${name}.png`);
+  await page.screenshot({ path: file, fullPage: false });
+  return file;
+};
+
+// Pixels of the 3D canvas close to each tension colour (cables are unlit lines in those colours).
+async function cablePixels(page) {
+  return page.evaluate(
+    ({ selector, colours }) => {
+      const source = document.querySelector(selector);
+      const canvas = new OffscreenCanvas(source.width, source.height);
+      const context = canvas.getContext("2d");
+      context.drawImage(source, 0, 0);
+      const { data } = context.getImageData(0, 0, source.width, source.height);
+      const counts = Object.fromEntries(Object.keys(colours).map((k) => [k, 0]));
+      for (let i = 0; i < data.length; i += 4) {
+        for (const [level, [r, g, b]] of Object.entries(colours)) {
+          if (Math.abs(data[i] - r) + Math.abs(data[i + 1] - g) + Math.abs(data[i + 2] - b) < 36) counts[level]++;
+        }
+      }
+      return counts;
+    },
+    { selector: testId("scene-canvas"), colours: LEVEL_COLOURS },
+  );
+}
+
+const text = async (page, id) => (await page.locator(testId(id)).textContent({ timeout: 2000 }).catch(() => null))?.trim() ?? null;
+
+async function openHmi(browser) {
+  const page = await newHmiPage(browser, { width: 1920, height: 1080 });
+  const token = process.env.CDPR_E2E_TOKEN ?? "";
+  const url = new URL(options.url);
+  if (token) url.searchParams.set("token", token);
+  await page.goto(url.toString(), { waitUntil: "load", timeout: options.timeoutMs });
+  emit("loaded");
+  await page.waitForSelector(testId("scene-canvas"), { state: "visible", timeout: options.timeoutMs });
+  await waitForConnected(page, options.timeoutMs);
+  emit("connected", { role: await text(page, "role") });
+  return page;
+}
+
+// Waits until the safety panel shows data from the cell (a snapshot arrived).
+async function waitForCellData(page) {
+  await page
+    .waitForFunction((sel) => (document.querySelector(sel)?.dataset.role ?? "") !== "", testId("role"), { timeout: options.timeoutMs })
+    .catch(() => {});
+  await page
+    .waitForFunction((sel) => document.querySelector(sel)?.dataset.state !== "SAFETY_STATE_UNKNOWN", testId("safety-state"), {
+      timeout: options.timeoutMs,
+    })
+    .catch(() => {});
+}
+
+async function stepRender(page, result) {
+  await waitForCellData(page);
+  const deadline = Date.now() + options.timeoutMs;
+  let pixels = await nonBackgroundPixels(page, testId("scene-canvas"));
+  let cables = await cablePixels(page);
+  let levels = null;
+  const coloured = () => cables.ok + cables.near + cables.limit;
+  while ((pixels.count < 2000 || coloured() < 50) && Date.now() < deadline) {
+    await page.waitForTimeout(500);
+    pixels = await nonBackgroundPixels(page, testId("scene-canvas"));
+    cables = await cablePixels(page);
+  }
+  levels = await page.locator(testId("scene-canvas")).getAttribute("data-cable-levels").catch(() => null);
+  result.canvas = pixels;
+  result.cable_pixels = cables;
+  result.cable_levels = levels;
+  result.safety_state = await page.locator(testId("safety-state")).getAttribute("data-state");
+  result.cell = await text(page, "cell-name");
+  result.screenshot = await shot(page, "01-render");
+  const problems = [];
+  if (pixels.count < 2000) problems.push(`3D canvas nearly blank: ${pixels.count} non-background pixels`);
+  if (coloured() < 50) problems.push(`no cable in a tension colour on the canvas: ${JSON.stringify(cables)}`);
+  if (levels !== null && levels.split(" ").every((l) => l === "unknown")) problems.push(`every cable level unknown: ${levels}`);
+  return problems;
+}
+
+async function holdDeadManKey(page) {
+  // Keyboard focus on the page body (not the editor) so Space is the dead-man.
+  await page.evaluate(() => {
+    (document.activeElement instanceof HTMLElement ? document.activeElement : document.body).blur();
+    document.body.focus();
+  });
+  await page.keyboard.down("Space");
+}
+
+async function stepJoystick(page, result) {
+  await waitForCellData(page);
+  const problems = [];
+  // The controls are enabled once the session (role) arrived.
+  const enabled = await page
+    .waitForFunction((sel) => document.querySelector(sel)?.disabled === false, testId("deadman"), { timeout: options.timeoutMs })
+    .then(() => true)
+    .catch(() => false);
+  if (!enabled) problems.push(`the dead-man button stays disabled for the operator (role: ${await text(page, "role")})`);
+  await holdDeadManKey(page);
+  emit("deadman_down");
+  const release = await dragJoystick(page, "joystick", 0.9, 0);
+  emit("drag_start", { direction: [1, 0, 0] });
+  const dragStart = Date.now();
+  await page
+    .waitForFunction((sel) => /you have control/i.test(document.querySelector(sel)?.textContent ?? ""), testId("lease-state"), {
+      timeout: Math.max(1000, options.holdMs - 500),
+    })
+    .catch(() => {});
+  result.lease_while_held = await text(page, "lease-state");
+  result.twist_sent = await text(page, "teleop-twist");
+  result.screenshot_drag = await shot(page, "02-joystick-drag");
+  await page.waitForTimeout(Math.max(0, options.holdMs - (Date.now() - dragStart)));
+  await page.keyboard.up("Space");
+  emit("deadman_up");
+  await page.waitForTimeout(options.afterMs);
+  result.twist_after_release = await text(page, "teleop-twist");
+  await release();
+  emit("drag_end");
+  result.screenshot_released = await shot(page, "03-joystick-released");
+  if (!/you have control/i.test(result.lease_while_held ?? "")) {
+    problems.push(`the HMI did not get the teleop lease while the dead-man was held (lease text: ${result.lease_while_held})`);
+  }
+  return problems;
+}
+
+async function stepEstop(page, result) {
+  await waitForCellData(page);
+  const button = page.locator(testId("estop"));
+  const problems = [];
+  if (await button.isDisabled()) problems.push("the e-stop button is disabled");
+  await button.click({ timeout: 30_000 });
+  emit("estop_clicked");
+  result.feedback = await text(page, "estop-feedback");
+  const shown = await page
+    .waitForFunction(
+      (sel) => ["SAFETY_STATE_STOPPED", "SAFETY_STATE_STOPPING"].includes(document.querySelector(sel)?.dataset.state ?? ""),
+      testId("safety-state"),
+      { timeout: options.timeoutMs },
+    )
+    .then(() => true)
+    .catch(() => false);
+  emit("stop_shown", { shown });
+  // Causes arrive with the state; give the list a moment to fill.
+  await page
+    .waitForFunction((sel) => document.querySelectorAll(`${sel} li:not(.none)`).length > 0, testId("safety-causes"), { timeout: 5000 })
+    .catch(() => {});
+  result.safety_state = await page.locator(testId("safety-state")).getAttribute("data-state");
+  result.safety_text = await text(page, "safety-state");
+  result.category = await text(page, "safety-category");
+  result.causes = await page.locator(`${testId("safety-causes")} li:not(.none)`).allTextContents();
+  result.screenshot = await shot(page, "04-estop");
+  if (!shown) problems.push(`the safety panel did not show a stop (data-state ${result.safety_state}, text "${result.safety_text}")`);
+  if (result.causes.length === 0) problems.push("the safety panel lists no cause after the e-stop");
+  return problems;
+}
+
+async function stepGcodeError(page, result) {
+  await waitForCellData(page);
+  const program = readFileSync(options.gcode, "utf8");
+  const problems = [];
+  const editor = page.locator(testId("program-editor"));
+  await editor.fill(program);
+  const send = page.locator(testId("program-send"));
+  if (await send.isDisabled()) problems.push("'Send edited' is disabled for the operator");
+  await send.click({ timeout: 30_000 });
+  emit("program_sent", { bytes: program.length });
+  const shown = await page
+    .waitForSelector(`${testId("program-error")}:not([hidden])`, { state: "visible", timeout: options.timeoutMs })
+    .then(() => true)
+    .catch(() => false);
+  await page.waitForTimeout(300);
+  result.error_text = await text(page, "program-error");
+  result.error_line_mark = await page.locator(testId("program-error-line")).getAttribute("data-line", { timeout: 2000 }).catch(() => null);
+  result.status = await text(page, "program-status");
+  result.motion_state = await text(page, "motion-state");
+  result.screenshot = await shot(page, "05-gcode-error");
+  if (!shown) problems.push(`no program error shown after sending ${path.basename(options.gcode)} (status "${result.status}")`);
+  return problems;
+}
+
+async function stepViewer(page, result) {
+  await waitForCellData(page);
+  await page.waitForTimeout(500);
+  const disabled = async (id) => page.locator(testId(id)).first().isDisabled({ timeout: 2000 }).catch(() => null);
+  result.role = await text(page, "role");
+  result.read_only_note_visible = await page.locator(testId("read-only-note")).isVisible();
+  result.joystick_aria_disabled = await page.locator(testId("joystick")).getAttribute("aria-disabled");
+  result.joystick_z_aria_disabled = await page.locator(testId("joystick-z")).getAttribute("aria-disabled");
+  result.controls_disabled = {};
+  for (const id of ["deadman", "speed", "program-send", "program-start", "program-load-builtin", "program-builtin-select"]) {
+    result.controls_disabled[id] = await disabled(id);
+  }
+  const reset = page.locator(testId("safety-reset"));
+  result.reset_visible = await reset.isVisible();
+  result.reset_disabled = await reset.isDisabled();
+  result.estop_disabled = await disabled("estop");
+  result.teleop_note = await text(page, "teleop-note");
+  result.screenshot = await shot(page, "06-viewer");
+  const problems = [];
+  if (!result.read_only_note_visible) problems.push("the read-only note is not shown to a viewer");
+  if (result.joystick_aria_disabled !== "true" || result.joystick_z_aria_disabled !== "true") problems.push("a joystick is enabled for a viewer");
+  for (const [id, value] of Object.entries(result.controls_disabled)) {
+    if (value !== true) problems.push(`control ${id} is not disabled for a viewer (${value})`);
+  }
+  if (result.reset_visible && !result.reset_disabled) problems.push("the safety reset is usable by a viewer");
+  if (result.estop_disabled !== false) problems.push("the e-stop is not enabled for a viewer");
+  // Try to move anyway: nothing may be sent (the test checks the platform does not move).
+  await holdDeadManKey(page);
+  emit("deadman_down");
+  const release = await dragJoystick(page, "joystick", 0.9, 0);
+  emit("drag_start", { direction: [1, 0, 0] });
+  await page.waitForTimeout(options.holdMs);
+  result.twist_shown = await text(page, "teleop-twist");
+  await page.keyboard.up("Space");
+  await release();
+  emit("drag_end");
+  return problems;
+}
+
+const result = { step: options.step, url: options.url };
+let problems = [];
+const browser = await launchBrowser();
+try {
+  const page = await openHmi(browser);
+  const run = { render: stepRender, joystick: stepJoystick, estop: stepEstop, "gcode-error": stepGcodeError, viewer: stepViewer }[options.step];
+  problems = await run(page, result);
+  result.hmi_errors = page.hmiErrors;
+  result.messages = await text(page, "messages");
+} catch (error) {
+  problems.push(`browser step failed: ${String(error?.message ?? error).split("\n")[0]}`);
+  try {
+    const pages = browser.contexts().flatMap((c) => c.pages());
+    if (pages.length > 0) {
+      result.connection = await text(pages[0], "connection-state");
+      result.connection_detail = await text(pages[0], "connection-detail");
+      result.screenshot_failure = await shot(pages[0], `failed-${options.step}`);
+    }
+  } catch {
+    // best effort only
+  }
+} finally {
+  await browser.close();
+}
+result.problems = problems;
+console.log(JSON.stringify({ result, ok: problems.length === 0 }));
+process.exit(problems.length === 0 ? 0 : 1);

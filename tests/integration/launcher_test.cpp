@@ -1,0 +1,144 @@
+// deploy/run's launcher (cdpr-launch) as a real process: it starts every service of the cell,
+// runs a program in lockstep, writes the report with the keys the README documents, and stops
+// everything; a rejected program and a bad cell file end the run with their errors and exit codes;
+// Ctrl-C (SIGINT) stops an interactive run cleanly with no process left behind.
+
+#include <gtest/gtest.h>
+
+#include <csignal>
+#include <nlohmann/json.hpp>
+
+#include "cdpr/integration/launcher_process.hpp"
+#include "cdpr/integration/test_environment.hpp"
+#include "cdpr/integration/test_summary.hpp"
+
+namespace cdpr::integration {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+TEST(Launcher, RunsAProgramInLockstepAndWritesTheReport) {
+  TestEnvironment env("romp");
+  TestSummary summary;
+  const fs::path run_dir = env.log_directory() / "run";
+  const fs::path report_path = run_dir / "report.json";
+  launch::ProcessGroup group(env.group_options());
+  const fs::path program = source_dir() / "tests" / "data" / "gcode" / "golden" / "square_g61.ngc";
+  group.start(launcher_process(env, {"--lockstep", "--headless", "--program", program.string(),
+                                     "--run-dir", run_dir.string(), "--report", report_path.string()}));
+  const auto status = group.wait_exit("launcher", 400s);
+  ASSERT_TRUE(status.has_value()) << "the launcher did not finish within 400 s";
+  EXPECT_EQ(exit_code(status), 0) << group.stderr_tail("launcher", 40);
+  ASSERT_TRUE(fs::exists(report_path)) << group.stderr_tail("launcher", 40);
+  const nlohmann::json report = nlohmann::json::parse(read_text(report_path));
+  summary["report"] = report;
+
+  EXPECT_TRUE(report["completed"].get<bool>());
+  EXPECT_EQ(report["joint_error_deg"]["rms"].size(), 8u);
+  EXPECT_EQ(report["joint_error_deg"]["max"].size(), 8u);
+  EXPECT_GT(report["joint_error_deg"]["samples"].get<int>(), 1000);
+  for (const char* key : {"mean", "rms", "max"}) EXPECT_EQ(report["cartesian_error_m"][key].size(), 3u) << key;
+  EXPECT_GT(report["cartesian_error_m"]["samples"].get<int>(), 1000);
+  EXPECT_EQ(report["tension_n"]["min"].size(), 8u);
+  EXPECT_EQ(report["tension_n"]["max"].size(), 8u);
+  EXPECT_FALSE(report["tension_n"]["any_slack"].get<bool>());
+  for (const char* key : {"truth_kg", "mean_kg", "std_kg", "center_of_mass_mean"}) {
+    EXPECT_TRUE(report["payload"].contains(key)) << key;
+  }
+  EXPECT_TRUE(report["safety_events"].is_array());
+  for (const char* key : {"p50", "p99", "max"}) EXPECT_GT(report["compute_time_us"][key].get<double>(), 0.0) << key;
+  EXPECT_GT(report["realtime_factor"].get<double>(), 0.0);
+  // The square is followed. ROMP's default PC3 holds the encoders' home reference: the platform
+  // sinks by the cable stretch under its weight (about 26 mm, the effect PCE removes), so z is
+  // allowed more than x and y.
+  EXPECT_LT(report["cartesian_error_m"]["max"][0].get<double>(), 0.02);
+  EXPECT_LT(report["cartesian_error_m"]["max"][1].get<double>(), 0.02);
+  EXPECT_LT(report["cartesian_error_m"]["max"][2].get<double>(), 0.05);
+  // Every service's log is in the run directory, and no process of the run is left.
+  for (const char* service : {"sim", "safety", "estimation", "control", "trajectory"}) {
+    EXPECT_TRUE(fs::exists(run_dir / (std::string(service) + ".stderr.log"))) << service;
+  }
+  EXPECT_TRUE(processes_mentioning(env.partition()).empty());
+}
+
+TEST(Launcher, ARejectedProgramEndsTheRunWithItsError) {
+  TestEnvironment env("romp");
+  const fs::path run_dir = env.log_directory() / "run";
+  launch::ProcessGroup group(env.group_options());
+  const fs::path bad = source_dir() / "tests" / "data" / "gcode" / "bad" / "unknown_word.ngc";
+  group.start(launcher_process(env, {"--lockstep", "--headless", "--program", bad.string(), "--run-dir", run_dir.string()}));
+  const auto status = group.wait_exit("launcher", 300s);
+  ASSERT_TRUE(status.has_value());
+  EXPECT_EQ(exit_code(status), 4);
+  const std::string err = read_text(group.info("launcher").stderr_log);
+  EXPECT_NE(err.find("unknown_word.ngc:2:15"), std::string::npos) << err;
+  EXPECT_TRUE(processes_mentioning(env.partition()).empty());
+}
+
+TEST(Launcher, BadCellFileAndBadOptionsAreRefusedBeforeAnythingStarts) {
+  TestEnvironment env("romp");
+  launch::ProcessGroup group(env.group_options());
+  launch::ProcessSpec spec = launcher_process(env, {"--print-plan"});
+  spec.arguments[0] = (source_dir() / "tests" / "data" / "cells" / "unknown_field.textproto").string();
+  group.start(spec);
+  auto status = group.wait_exit("launcher", 60s);
+  EXPECT_EQ(exit_code(status), 3);
+  EXPECT_FALSE(read_text(group.info("launcher").stderr_log).empty());
+
+  spec = launcher_process(env, {"--architecture", "PC9"});
+  spec.name = "launcher-bad-option";
+  group.start(spec);
+  status = group.wait_exit("launcher-bad-option", 60s);
+  EXPECT_EQ(exit_code(status), 2);
+  EXPECT_NE(read_text(group.info("launcher-bad-option").stderr_log).find("--architecture 'PC9'"), std::string::npos);
+}
+
+TEST(Launcher, PlanListsTheServicesInStartOrder) {
+  TestEnvironment env("romp");
+  launch::ProcessGroup group(env.group_options());
+  group.start(launcher_process(env, {"--print-plan", "--json", "--run-dir", (env.log_directory() / "plan").string()}));
+  const auto status = group.wait_exit("launcher", 60s);
+  ASSERT_EQ(exit_code(status), 0);
+  const nlohmann::json plan = nlohmann::json::parse(read_text(group.info("launcher").stdout_log).substr(
+      read_text(group.info("launcher").stdout_log).find('{')));
+  std::vector<std::string> names;
+  for (const auto& service : plan["services"]) names.push_back(service["name"]);
+  EXPECT_EQ(names, (std::vector<std::string>{"sim", "safety", "estimation", "control", "trajectory", "gateway"}));
+}
+
+TEST(Launcher, CtrlCStopsAnInteractiveRunWithNothingLeftBehind) {
+  TestEnvironment env("romp");
+  const fs::path run_dir = env.log_directory() / "run";
+  launch::ProcessGroup group(env.group_options());
+  group.start(launcher_process(env, {"--headless", "--run-dir", run_dir.string()}));
+  // Interactive: the services come up in real time; the launcher publishes ServiceStatus READY
+  // then ACTIVE once they all are.
+  const auto ready = group.wait_ready({"launcher"}, 90s);
+  ASSERT_TRUE(ready) << ready.message;
+  EXPECT_GE(processes_mentioning(env.partition()).size(), 5u);
+  // The health probe of compose: healthy for a running service, not for an unknown one.
+  const auto probe = [&](const std::string& name, const std::string& service) {
+    launch::ProcessSpec spec;
+    spec.name = name;
+    spec.executable = binary_dir() / "services" / "tools" / "cdpr";
+    spec.arguments = {"service-status", service, "--domain", std::to_string(env.domain_id()), "--partition",
+                      env.partition(), "--timeout", "5"};
+    spec.environment = {"CDPR_CYCLONEDDS_CONFIG=" + cyclonedds_config().string()};
+    spec.unset_environment = {"CYCLONEDDS_URI", "CDPR_DOMAIN"};
+    group.start(spec);
+    return exit_code(group.wait_exit(name, 30s));
+  };
+  EXPECT_EQ(probe("probe-control", "control"), 0) << group.stderr_tail("probe-control");
+  EXPECT_EQ(probe("probe-nobody", "no-such-service"), 1);
+  EXPECT_NE(read_text(group.info("probe-nobody").stdout_log).find("no ServiceStatus"), std::string::npos);
+  group.kill("launcher", SIGINT);
+  const auto status = group.wait_exit("launcher", 60s);
+  ASSERT_TRUE(status.has_value());
+  EXPECT_EQ(exit_code(status), 0) << group.stderr_tail("launcher", 30);
+  EXPECT_TRUE(processes_mentioning(env.partition()).empty());
+  EXPECT_TRUE(fs::exists(run_dir / "report.json"));
+}
+
+}  // namespace
+}  // namespace cdpr::integration
