@@ -71,6 +71,6 @@ if(TARGET cdpr::gateway_dds)
     add_dependencies(gateway_dds_integration_tests cdpr-gateway cdpr-sim cdpr-control)
     cdpr_target_warnings(gateway_dds_integration_tests)
     gtest_discover_tests(gateway_dds_integration_tests TEST_PREFIX "gateway_dds." PROPERTIES LABELS "gateway;integration"
-                         TIMEOUT 180 DISCOVERY_TIMEOUT 60)
+                         TIMEOUT 180 RESOURCE_LOCK cell_stack DISCOVERY_TIMEOUT 60)
   endif()
 endif()

@@ -12,7 +12,7 @@ foreach(service cdpr-sim cdpr-control cdpr-trajectory cdpr-estimation cdpr-safet
     add_dependencies(fault_tests ${service})
   endif()
 endforeach()
-gtest_discover_tests(fault_tests PROPERTIES LABELS faults TIMEOUT 600 FIXTURES_REQUIRED fault_rows
+gtest_discover_tests(fault_tests PROPERTIES LABELS faults TIMEOUT 600 FIXTURES_REQUIRED fault_rows RESOURCE_LOCK cell_stack
                      DISCOVERY_TIMEOUT 60)
 add_test(NAME faults_table COMMAND fault_tests --print-table ${PROJECT_BINARY_DIR}/tests/integration/results/faults)
 set_tests_properties(faults_table PROPERTIES LABELS faults FIXTURES_CLEANUP fault_rows)

@@ -45,8 +45,11 @@ struct FaultScenario::Topics {
     if (safety.take_latest(safety_sample).count > 0) {
       safety_state = static_cast<int>(safety_sample->state);
       have_safety = true;
+      current_causes.clear();
       for (std::uint32_t i = 0; i < safety_sample->causes._length; ++i) {
         const cdpr_SafetyCause& cause = safety_sample->causes._buffer[i];
+        if (!current_causes.empty()) current_causes += "; ";
+        current_causes += dds::view(cause.text);
         if (!collecting) continue;
         if (codes.insert(static_cast<int>(cause.code)).second) texts.emplace_back(dds::view(cause.text));
       }
@@ -77,6 +80,7 @@ struct FaultScenario::Topics {
   dds::OwnedSample<cdpr_MotionStatus> motion_sample;
   int safety_state{-1};
   bool have_safety{false};
+  std::string current_causes;  // texts of the newest SafetyState's causes
   int motion_state{-1};
   bool have_motion{false};
   std::uint64_t last_request_id{0};
@@ -128,8 +132,9 @@ void FaultScenario::start() {
     return options_.fault_when_y_below && topics_->motion_state == cdpr_MOTION_STATE_RUNNING &&
            loop_->last_truth().position[1] < *options_.fault_when_y_below;
   });
-  ASSERT_TRUE(run.reached) << "the cell stopped before the fault (cycle " << run.last_cycle << ")";
-  ASSERT_EQ(topics_->safety_state, cdpr_SAFETY_NORMAL) << "safety stop before the fault";
+  ASSERT_TRUE(run.reached) << "the cell stopped before the fault (cycle " << run.last_cycle
+                           << "; safety causes: " << topics_->current_causes << ")";
+  ASSERT_EQ(topics_->safety_state, cdpr_SAFETY_NORMAL) << "safety stop before the fault: " << topics_->current_causes;
   ASSERT_EQ(topics_->motion_state, cdpr_MOTION_STATE_RUNNING) << "the program is not running at the fault time";
 }
 

@@ -28,6 +28,7 @@ else()
   if(CDPR_CLANGXX)
     add_test(NAME fuzz_gcode_libfuzzer
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_libfuzzer.sh ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR} ${CDPR_FUZZ_SECONDS})
-    set_tests_properties(fuzz_gcode_libfuzzer PROPERTIES LABELS fuzz TIMEOUT 2400)
+        # Its clang build takes both cores: never beside a whole-cell test.
+    set_tests_properties(fuzz_gcode_libfuzzer PROPERTIES LABELS fuzz TIMEOUT 2400 RESOURCE_LOCK cell_stack)
   endif()
 endif()

@@ -1,7 +1,9 @@
 # tests/integration: real processes (cdpr-sim and the other services) on loopback DDS, label
 # "integration". Every *_test.cpp of this folder goes into the executable integration_tests (no
 # edit needed to add a test); the shared harness is cdpr_integration_support (support/). Each test
-# runs in its own process (gtest_discover_tests) with its own domain and partition, so ctest -j is safe.
+# runs in its own process (gtest_discover_tests) with its own domain and partition, so ctest -j is safe;
+# the tests that run several cell processes share the lock cell_stack so that on a small machine two
+# whole cells never compete for the cores (ctest still runs unit tests beside them).
 if(NOT TARGET cdpr::runtime_launch OR NOT TARGET cdpr::sim_service)
   return()
 endif()
@@ -18,5 +20,6 @@ if(integration_test_sources)
       add_dependencies(integration_tests ${service})
     endif()
   endforeach()
-  gtest_discover_tests(integration_tests PROPERTIES LABELS integration TIMEOUT 180 DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(integration_tests PROPERTIES LABELS integration TIMEOUT 180 RESOURCE_LOCK cell_stack
+                       DISCOVERY_TIMEOUT 60)
 endif()

@@ -67,7 +67,7 @@ struct StateRecord {
 class SafetyClient {
  public:
   explicit SafetyClient(const DdsProbe& probe)
-      : states_(probe.reader<cdpr_SafetyState>(64)),
+      : states_(probe.reader<cdpr_SafetyState>(4096)),  // one per cycle in lockstep: 8 s at 500 Hz
         statuses_(probe.reader<cdpr_ServiceStatus>(16)),
         requests_(probe.writer<cdpr_SafetyRequest>()) {}
 
@@ -141,9 +141,14 @@ class SafetyCell {
  public:
   explicit SafetyCell(std::vector<std::string> safety_args = {})
       : cell_(test::cell("romp")), env_("romp"), group_(env_.group_options()) {
-    group_.start(sim_process(env_, {.mode = "lockstep", .lockstep_timeout_ms = 200, .require_safety = true}));
+    // The sim waits for every cycle's SafetyState (cdpr-safety publishes each one), so the
+    // supervision never lags the drive clock however loaded the machine is.
+    group_.start(sim_process(env_, {.mode = "lockstep",
+                                    .lockstep_timeout_ms = 200,
+                                    .require_safety = true,
+                                    .extra = {"--lockstep-follow", "safety"}}));
     group_.start(env_.service("control", {"--architecture", "PCE", "--known-mass", std::to_string(cell_.platform.mass)}));
-    std::vector<std::string> args{"--services", "drives,control"};
+    std::vector<std::string> args{"--services", "drives,control", "--heartbeat-cycles", "1"};
     args.insert(args.end(), safety_args.begin(), safety_args.end());
     group_.start(env_.service("safety", args));
   }
@@ -235,6 +240,16 @@ std::uint64_t last_cycle_before_gap(const DriveLoop& loop, std::uint64_t from, s
   return from;
 }
 
+// The first cycle after `from` whose DriveState satisfies `pred` (the loop's history holds every
+// cycle it took), if any.
+template <class Pred>
+std::optional<std::uint64_t> first_cycle_after(const DriveLoop& loop, std::uint64_t from, Pred pred) {
+  for (const DriveRecord& r : loop.history()) {
+    if (r.cycle > from && pred(r)) return r.cycle;
+  }
+  return std::nullopt;
+}
+
 void add_tensions(TestSummary& summary, const std::string& key, const TruthStats& stats) {
   summary[key + "_tension_min"] = stats.tension_min.minCoeff();
   summary[key + "_tension_max"] = stats.tension_max.maxCoeff();
@@ -276,10 +291,7 @@ TEST(SafetyService, StartsStoppedAndResetEnablesTheDrivesAndHoldsThePlatform) {
   summary.add_truth("hold", hold, start);
 }
 
-// Disabled: in lockstep only cdpr-control paces the sim; cdpr-safety can fall hundreds of cycles
-// behind it (STO 375 cycles after the e-stop in 2 of 3 runs, 3 cycles in others). The fault suite's
-// estop_sto_romp covers the e-stop meanwhile; the fix is to make the sim wait for SafetyState too.
-TEST(SafetyService, DISABLED_StoEstopBrakesAtOnceAndTheResetIsBumpless) {
+TEST(SafetyService, StoEstopBrakesAtOnce) {
   TestSummary summary;
   SafetyCell c;
   ASSERT_TRUE(c.start());
@@ -291,10 +303,16 @@ TEST(SafetyService, DISABLED_StoEstopBrakesAtOnceAndTheResetIsBumpless) {
   c.loop().reset_truth_stats();
   const std::string answer = c.request(cdpr_SAFETY_REQUEST_EMERGENCY_STOP, "bob", cdpr_STOP_CATEGORY_STO);
   EXPECT_NE(answer.find("accepted"), std::string::npos) << answer;
-  ASSERT_TRUE(c.until(1000, [](const cdpr_DriveState& s) { return s.sto; })) << "no STO after the e-stop";
-  const std::uint64_t sto_cycle = c.loop().last_state().cycle;
-  ASSERT_TRUE(c.until(1000, [](const cdpr_DriveState& s) { return all_brakes(s); })) << "no brakes after the e-stop";
-  const std::uint64_t brake_cycle = c.loop().last_state().cycle;
+  ASSERT_TRUE(c.until(1000, [](const cdpr_DriveState& s) { return s.sto && all_brakes(s); }))
+      << "no STO and brakes after the e-stop";
+  // The cycles the drives reported them first (the test may take the samples later).
+  const std::optional<std::uint64_t> first_sto =
+      first_cycle_after(c.loop(), fault_cycle, [](const DriveRecord& r) { return r.sto; });
+  const std::optional<std::uint64_t> first_brakes =
+      first_cycle_after(c.loop(), fault_cycle, [](const DriveRecord& r) { return r.all_brakes; });
+  ASSERT_TRUE(first_sto && first_brakes) << "STO / brakes not in the drive history";
+  const std::uint64_t sto_cycle = *first_sto;
+  const std::uint64_t brake_cycle = *first_brakes;
   ASSERT_TRUE(c.until(500, [&](const cdpr_DriveState&) { return c.safety().in(cdpr_SAFETY_STOPPED); }));
   const StateRecord stopped = *c.safety().latest();
   EXPECT_EQ(stopped.category, cdpr_STOP_CATEGORY_STO);
@@ -318,6 +336,20 @@ TEST(SafetyService, DISABLED_StoEstopBrakesAtOnceAndTheResetIsBumpless) {
   summary["travel_after_fault_m"] = stop.max_excursion(start);
   add_tensions(summary, "stop", stop);
   summary.add_truth("stop", stop, start);
+}
+
+// After an STO e-stop on the brakes: a reset without an operator is refused, one with an operator
+// re-enables the drives without a jump.
+TEST(SafetyService, ResetAfterAnStoEstopNeedsAnOperatorAndIsBumpless) {
+  TestSummary summary;
+  SafetyCell c;
+  ASSERT_TRUE(c.start());
+  ASSERT_TRUE(c.reset_to_normal("alice"));
+  ASSERT_TRUE(c.loop().observe(250, 120s).reached);
+  const std::string answer = c.request(cdpr_SAFETY_REQUEST_EMERGENCY_STOP, "bob", cdpr_STOP_CATEGORY_STO);
+  EXPECT_NE(answer.find("accepted"), std::string::npos) << answer;
+  ASSERT_TRUE(c.until(1000, [](const cdpr_DriveState& s) { return s.sto && all_brakes(s); }));
+  (void)c.loop().observe(150, 60s);  // settles on the brakes
 
   // Refused without an operator, then accepted; drives re-enabled without a jump.
   const std::string refused = c.request(cdpr_SAFETY_REQUEST_RESET, "");
@@ -328,19 +360,13 @@ TEST(SafetyService, DISABLED_StoEstopBrakesAtOnceAndTheResetIsBumpless) {
   summary["refused_reset"] = refused;
   const Vec3 before_reset = position_of(c.loop().last_truth());
   c.loop().reset_truth_stats();
-  // Known issue (see the report): after an STO trip the drives (cdpr-sim) need a disable command
-  // received while SafetyState already allows motion, and cdpr-control re-enables as soon as it
-  // sees NORMAL: when control sees NORMAL before the sim does, the drives stay tripped. The
-  // supervision's part (NORMAL after the reset, no jump) is asserted; the re-enable is recorded.
-  bool reenabled = false;
-  ASSERT_TRUE(c.reset_to_normal("alice", &reenabled));
-  summary["drives_reenabled_after_reset"] = reenabled;
+  // cdpr-control keeps the drives disabled while they report STO; once the sim sees NORMAL the trip
+  // clears and control restarts from the measured pose: the drives must come back enabled.
+  ASSERT_TRUE(c.reset_to_normal("alice"));
   ASSERT_TRUE(c.loop().observe(500, 120s).reached);
   const TruthStats resumed = c.loop().truth_stats();
   EXPECT_TRUE(c.safety().in(cdpr_SAFETY_NORMAL));
-  if (reenabled) {
-    EXPECT_TRUE(all_enabled(c.loop().last_state()));
-  }
+  EXPECT_TRUE(all_enabled(c.loop().last_state()));
   EXPECT_LT(resumed.max_excursion(before_reset), 0.03) << "[m] jump after the reset";
   EXPECT_FALSE(resumed.any_slack());
   EXPECT_LE(resumed.tension_max.maxCoeff(), c.cell().tension.max);
@@ -348,9 +374,7 @@ TEST(SafetyService, DISABLED_StoEstopBrakesAtOnceAndTheResetIsBumpless) {
   add_tensions(summary, "resumed", resumed);
 }
 
-// Disabled: on a loaded machine the SS1 stop escalated to STO by the stop timeout (CAUSE_OTHER);
-// the SS1 e-stop of the fault suite (estop_ss1_romp) covers the window meanwhile.
-TEST(SafetyService, DISABLED_Ss1EstopStopsAfterTheWindow) {
+TEST(SafetyService, Ss1EstopStopsAfterTheWindow) {
   TestSummary summary;
   SafetyCell c;
   ASSERT_TRUE(c.start());
@@ -358,19 +382,40 @@ TEST(SafetyService, DISABLED_Ss1EstopStopsAfterTheWindow) {
   ASSERT_TRUE(c.loop().observe(250, 120s).reached);
   const Vec3 start = position_of(c.loop().last_truth());
   c.loop().reset_truth_stats();
+  const std::size_t seen_before = c.safety().transitions().size();
   const std::string answer = c.request(cdpr_SAFETY_REQUEST_EMERGENCY_STOP, "bob", cdpr_STOP_CATEGORY_SS1);
   EXPECT_NE(answer.find("accepted"), std::string::npos) << answer;
-  ASSERT_TRUE(c.until(2000, [&](const cdpr_DriveState&) {
-    return c.safety().in(cdpr_SAFETY_STOPPING) || c.safety().in(cdpr_SAFETY_STOPPED);
-  }));
-  const StateRecord stopping = *c.safety().latest();
-  EXPECT_EQ(stopping.state, cdpr_SAFETY_STOPPING);
+  ASSERT_TRUE(c.until(5000, [&](const cdpr_DriveState&) { return c.safety().in(cdpr_SAFETY_STOPPED); }));
+  // The first STOPPING and the following STOPPED state as published (the test may take them later;
+  // every SafetyState is kept).
+  std::optional<StateRecord> first_stopping;
+  std::optional<StateRecord> first_stopped;
+  const auto& transitions = c.safety().transitions();
+  for (std::size_t i = seen_before; i < transitions.size(); ++i) {
+    if (!first_stopping && transitions[i].state == cdpr_SAFETY_STOPPING) first_stopping = transitions[i];
+    if (first_stopping && !first_stopped && transitions[i].state == cdpr_SAFETY_STOPPED) first_stopped = transitions[i];
+  }
+  ASSERT_TRUE(first_stopping) << "no STOPPING state after the SS1 e-stop";
+  ASSERT_TRUE(first_stopped) << "no STOPPED state after STOPPING";
+  const StateRecord stopping = *first_stopping;
+  const StateRecord stopped = *first_stopped;
   EXPECT_EQ(stopping.category, cdpr_STOP_CATEGORY_SS1);
-  EXPECT_TRUE(all_enabled(c.loop().last_state())) << "SS1: the drives stay enabled while STOPPING";
-  ASSERT_TRUE(c.until(3000, [&](const cdpr_DriveState&) { return c.safety().in(cdpr_SAFETY_STOPPED); }));
-  const StateRecord stopped = *c.safety().latest();
+  // SS1: the drives stay enabled while STOPPING (the sim applies a SafetyState at the next step).
+  std::size_t enabled_cycles = 0;
+  std::size_t stopping_records = 0;
+  for (const DriveRecord& r : c.loop().history()) {
+    if (r.cycle > stopping.cycle + 1 && r.cycle <= stopped.cycle) {
+      ++stopping_records;
+      if (r.all_enabled) ++enabled_cycles;
+    }
+  }
+  EXPECT_GT(stopping_records, 0u);
+  EXPECT_EQ(enabled_cycles, stopping_records) << "SS1: the drives stay enabled while STOPPING";
   ASSERT_TRUE(c.until(1000, [](const cdpr_DriveState& s) { return all_brakes(s); }));
-  const std::uint64_t brake_cycle = c.loop().last_state().cycle;
+  const std::optional<std::uint64_t> first_brakes =
+      first_cycle_after(c.loop(), stopped.cycle, [](const DriveRecord& r) { return r.all_brakes; });
+  ASSERT_TRUE(first_brakes);
+  const std::uint64_t brake_cycle = *first_brakes;
   (void)c.loop().observe(100, 60s);
   const TruthStats stop = c.loop().truth_stats();
   const auto window_cycles = static_cast<std::uint64_t>(c.cell().stop.window * c.cell().control.rate);
@@ -501,8 +546,7 @@ CliResult run_cli(SafetyCell& c, const std::string& arguments) {
   return result;
 }
 
-// DISABLED: written but not run before the deadline (the cdpr tool did not finish building).
-TEST(SafetyService, DISABLED_CliRoundTrip) {
+TEST(SafetyService, CliRoundTrip) {
   if (!std::filesystem::exists(binary_dir() / "services" / "tools" / "cdpr")) GTEST_SKIP() << "cdpr tool not built";
   TestSummary summary;
   SafetyCell c;

@@ -193,5 +193,20 @@ TEST(SimOptions, StartPoseIsMetresAndDegrees) {
   EXPECT_THROW((void)parse_start_pose("1,2,3,4,5,x"), std::invalid_argument);
 }
 
+TEST(SimOptions, LockstepFollowersAreAListOfKnownServices) {
+  EXPECT_TRUE(parse_lockstep_followers("").empty());
+  const std::vector<LockstepFollower> all = parse_lockstep_followers("safety,setpoint,payload,safety");
+  ASSERT_EQ(all.size(), 3u);  // duplicates collapse, order kept
+  EXPECT_EQ(all[0], LockstepFollower::kSafety);
+  EXPECT_EQ(all[1], LockstepFollower::kSetpoint);
+  EXPECT_EQ(all[2], LockstepFollower::kPayload);
+  try {
+    (void)parse_lockstep_followers("setpoint,control");
+    ADD_FAILURE() << "an unknown follower was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("\"control\""), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace cdpr::sim

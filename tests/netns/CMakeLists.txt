@@ -8,4 +8,4 @@ endif()
 add_test(NAME netns.cell_across_hosts
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_cell_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
                  $<TARGET_FILE:cdpr_dds_peer> romp)
-set_tests_properties(netns.cell_across_hosts PROPERTIES LABELS netns TIMEOUT 300 SKIP_RETURN_CODE 77)
+set_tests_properties(netns.cell_across_hosts PROPERTIES LABELS netns TIMEOUT 300 SKIP_RETURN_CODE 77 RESOURCE_LOCK cell_stack)

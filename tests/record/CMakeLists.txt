@@ -31,5 +31,5 @@ if(TARGET cdpr_integration_support AND TARGET cdpr-sim AND TARGET cdpr-control)
                   DEPS cdpr_integration_support cdpr::mcap cdpr::proto cdpr_test_support GTest::gtest_main)
   add_dependencies(record_integration_tests cdpr-sim cdpr-control cdpr-recorder)
   gtest_discover_tests(record_integration_tests TEST_PREFIX "record_integration." PROPERTIES
-                       LABELS "record;integration" TIMEOUT 240 DISCOVERY_TIMEOUT 60)
+                       LABELS "record;integration" TIMEOUT 240 RESOURCE_LOCK cell_stack DISCOVERY_TIMEOUT 60)
 endif()

@@ -29,5 +29,5 @@ if(TARGET cdpr_integration_support AND TARGET cdpr-sim AND TARGET cdpr-control)
     CDPR_DDS_PEER="$<TARGET_FILE:cdpr_dds_peer>")
   add_dependencies(security_tests cdpr_dds_peer cdpr-sim cdpr-control)
   gtest_discover_tests(security_tests TEST_PREFIX "security." PROPERTIES LABELS security TIMEOUT 400
-                       DISCOVERY_TIMEOUT 60)
+                       RESOURCE_LOCK cell_stack DISCOVERY_TIMEOUT 60)
 endif()

@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <numbers>
@@ -17,6 +18,38 @@ std::string_view to_string(SimMode mode) noexcept {
     case SimMode::kLockstep: return "lockstep";
   }
   return "unknown";
+}
+
+std::string_view to_string(LockstepFollower follower) noexcept {
+  switch (follower) {
+    case LockstepFollower::kSetpoint: return "setpoint";
+    case LockstepFollower::kSafety: return "safety";
+    case LockstepFollower::kPayload: return "payload";
+  }
+  return "unknown";
+}
+
+std::vector<LockstepFollower> parse_lockstep_followers(std::string_view text) {
+  std::vector<LockstepFollower> followers;
+  std::size_t begin = 0;
+  while (begin < text.size()) {
+    const std::size_t comma = text.find(',', begin);
+    const std::string_view item = text.substr(begin, comma == std::string_view::npos ? std::string_view::npos : comma - begin);
+    bool known = false;
+    for (const LockstepFollower f : {LockstepFollower::kSetpoint, LockstepFollower::kSafety, LockstepFollower::kPayload}) {
+      if (item == to_string(f)) {
+        if (std::find(followers.begin(), followers.end(), f) == followers.end()) followers.push_back(f);
+        known = true;
+      }
+    }
+    if (!known) {
+      throw std::invalid_argument("--lockstep-follow: unknown follower \"" + std::string(item) +
+                                  "\" (expected a comma-separated subset of setpoint,safety,payload)");
+    }
+    if (comma == std::string_view::npos) break;
+    begin = comma + 1;
+  }
+  return followers;
 }
 
 Vec6 parse_start_pose(std::string_view text) {
@@ -70,6 +103,16 @@ void add_sim_options(CLI::App& app, SimOptions& options) {
          "Lockstep: longest wait at cycle 0 for the first DriveCommand [ms]")
       ->check(CLI::Range(0L, 3600000L))
       ->default_str("30000");
+  app.add_option_function<std::string>(
+      "--lockstep-follow",
+      [&options](const std::string& value) { options.lockstep_followers = parse_lockstep_followers(value); },
+      "Lockstep: also wait for these services' output of each cycle: setpoint,safety,payload (default none)");
+  app.add_option_function<long>(
+         "--lockstep-follow-timeout-ms",
+         [&options](long value) { options.lockstep_follow_timeout = std::chrono::milliseconds(value); },
+         "Lockstep: longest wait for one follower per cycle [ms]")
+      ->check(CLI::Range(1L, 600000L))
+      ->default_str("50");
   app.add_option("--load", options.load,
                  "Load attached at start: M0 (nothing), a plate id (M1, M2) or a named load of the cell (MPNC, MPM2...)");
   app.add_option("--calibration", options.calibration_file, "Calibration file applied over the cell file")

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "cdpr/runtime/config/calibration_file.hpp"
 #include "cdpr/runtime/config/cell_loader.hpp"
@@ -31,6 +33,18 @@ constexpr std::uint64_t kMaxCatchUp = 10;                  // realtime: overrun 
 constexpr std::chrono::milliseconds kFinalDelivery{300};
 constexpr dds::WaitSet::Token kCommandToken = 1;
 constexpr dds::WaitSet::Token kStopToken = 2;
+constexpr dds::WaitSet::Token kFollowerToken = 3;
+// Lockstep: a follower more than this many cycles behind is not waited for (it is gone or hung;
+// the safety chain handles that) until it catches up again.
+constexpr std::uint64_t kFollowerWindowCycles = 25;
+
+// Newest cycle a lockstep follower has published, and whether the sim waits for it.
+struct FollowerTrack {
+  LockstepFollower kind{};
+  std::optional<std::uint64_t> newest;
+  bool following = false;   // within the window at the last check
+  std::uint64_t timeouts = 0;
+};
 
 CellModel load_configured_cell(const SimOptions& options) {
   CellModel cell = runtime::load_cell(options.service.cell_file);
@@ -79,6 +93,11 @@ struct SimService::Impl {
   void drain_commands() noexcept;
   void drain_other_inputs();
   [[nodiscard]] bool wait_for_answer(std::uint64_t cycle, std::int64_t timeout_ns);
+  void take_safety_state();
+  void poll_followers();
+  // Lockstep: waits until every follower within the window has published cycle `k` (bounded by
+  // --lockstep-follow-timeout-ms per follower); a follower that times out is counted and skipped.
+  void wait_for_followers(std::uint64_t k);
   // One drive cycle: supervisor, plant step, publication. `forced_stop` = shutdown path.
   void do_cycle(bool forced_stop);
   void publish();
@@ -102,7 +121,10 @@ struct SimService::Impl {
   dds::Reader<cdpr_SafetyState> safety_reader;
   dds::Reader<cdpr_IoCommand> io_command_reader;
   dds::Reader<cdpr_SimCommand> sim_command_reader;
+  std::optional<dds::Reader<cdpr_PlatformSetpoint>> setpoint_reader;  // lockstep follower only
+  std::optional<dds::Reader<cdpr_PayloadEstimate>> payload_reader;    // lockstep follower only
   dds::WaitSet waitset;
+  std::vector<FollowerTrack> followers;
 
   DriveSupervisor supervisor;
   FaultInjector faults;
@@ -132,6 +154,8 @@ struct SimService::Impl {
   std::array<cdpr_IoCommand, 8> io_buffer{};
   std::array<cdpr_SimCommand, 8> sim_buffer{};
   dds::OwnedSample<cdpr_SafetyState> safety_sample;
+  cdpr_PlatformSetpoint setpoint_sample{};
+  cdpr_PayloadEstimate payload_sample{};
 };
 
 SimService::Impl::Impl(SimServiceSettings settings)
@@ -165,6 +189,22 @@ SimService::Impl::Impl(SimServiceSettings settings)
   if (cell.force_sensors.present) tension_writer.emplace(host.make_writer<cdpr_CableTension>());
   waitset.attach(command_reader, kCommandToken);
   waitset.attach(host.stop_guard(), kStopToken);
+  if (options.mode == SimMode::kLockstep) {
+    for (const LockstepFollower kind : options.lockstep_followers) {
+      followers.push_back(FollowerTrack{.kind = kind, .newest = std::nullopt, .following = false, .timeouts = 0});
+      switch (kind) {
+        case LockstepFollower::kSetpoint:
+          setpoint_reader.emplace(host.make_reader<cdpr_PlatformSetpoint>());
+          waitset.attach(*setpoint_reader, kFollowerToken);
+          break;
+        case LockstepFollower::kSafety: waitset.attach(safety_reader, kFollowerToken); break;
+        case LockstepFollower::kPayload:
+          payload_reader.emplace(host.make_reader<cdpr_PayloadEstimate>());
+          waitset.attach(*payload_reader, kFollowerToken);
+          break;
+      }
+    }
+  }
 
   const Pose pose = options.start_pose ? pose_from_xyz_rpy(*options.start_pose) : cell.home;
   const StartState start = start_state(plant, load, pose);
@@ -220,8 +260,7 @@ void SimService::Impl::drain_commands() noexcept {
   }
 }
 
-void SimService::Impl::drain_other_inputs() {
-  // SafetyState: the newest one.
+void SimService::Impl::take_safety_state() {
   dds::SampleInfo info;
   if (safety_reader.take_latest(safety_sample, &info).count > 0) {
     const bool first = !safety.has_value();
@@ -230,7 +269,66 @@ void SimService::Impl::drain_other_inputs() {
       spdlog::info("sim: SafetyState {} (seq {})", static_cast<int>(safety_sample->state), safety_sample->seq);
     }
     safety = SafetySample{permission, runtime::monotonic_now_ns(), cycle};
+    for (FollowerTrack& f : followers) {
+      if (f.kind == LockstepFollower::kSafety) f.newest = std::max(f.newest.value_or(0), safety_sample->cycle);
+    }
   }
+}
+
+void SimService::Impl::poll_followers() {
+  for (FollowerTrack& f : followers) {
+    switch (f.kind) {
+      case LockstepFollower::kSetpoint:
+        while (setpoint_reader->take_latest(setpoint_sample).count > 0) {
+          f.newest = std::max(f.newest.value_or(0), setpoint_sample.cycle);
+        }
+        break;
+      case LockstepFollower::kSafety: take_safety_state(); break;
+      case LockstepFollower::kPayload:
+        while (payload_reader->take_latest(payload_sample).count > 0) {
+          f.newest = std::max(f.newest.value_or(0), payload_sample.cycle);
+        }
+        break;
+    }
+  }
+}
+
+void SimService::Impl::wait_for_followers(std::uint64_t k) {
+  const std::int64_t timeout_ns = std::chrono::nanoseconds(options.lockstep_follow_timeout).count();
+  std::array<dds::WaitSet::Token, 3> fired{};
+  for (FollowerTrack& f : followers) {
+    poll_followers();
+    const bool within = f.newest && *f.newest + kFollowerWindowCycles >= k;
+    if (within != f.following) {
+      if (within) {
+        spdlog::info("sim: lockstep follows {} from cycle {}", to_string(f.kind), k);
+      } else if (f.newest) {
+        spdlog::warn("sim: lockstep no longer waits for {}: newest output for cycle {}, drive at cycle {}",
+                     to_string(f.kind), *f.newest, k);
+      }
+      f.following = within;
+    }
+    if (!within || *f.newest >= k) continue;
+    const std::int64_t deadline = runtime::monotonic_now_ns() + timeout_ns;
+    for (;;) {
+      poll_followers();
+      if (*f.newest >= k || host.stop_requested()) break;
+      const std::int64_t remaining = deadline - runtime::monotonic_now_ns();
+      if (remaining <= 0) {
+        if (f.timeouts++ < 5) {
+          spdlog::warn("sim: lockstep waited {} ms for {} of cycle {} (newest {}): stepping on", timeout_ns / 1'000'000,
+                       to_string(f.kind), k, *f.newest);
+        }
+        break;
+      }
+      (void)waitset.wait(std::chrono::nanoseconds(remaining), fired);
+    }
+  }
+}
+
+void SimService::Impl::drain_other_inputs() {
+  // SafetyState: the newest one.
+  take_safety_state();
   // IoCommand: in order.
   for (;;) {
     const dds::TakeResult result = io_command_reader.take_all(io_buffer);
@@ -268,6 +366,7 @@ bool SimService::Impl::wait_for_answer(std::uint64_t answered_cycle, std::int64_
   std::array<dds::WaitSet::Token, 2> fired{};
   for (;;) {
     drain_commands();
+    if (!followers.empty()) poll_followers();  // their readers share the wait set
     if (newest_command && newest_command->cycle == answered_cycle) return true;
     if (host.stop_requested()) return false;
     const std::int64_t remaining = deadline - runtime::monotonic_now_ns();
@@ -474,6 +573,7 @@ void SimService::Impl::run_lockstep() {
         }
       }
       missing_streak = !got;
+      if (!followers.empty()) wait_for_followers(cycle);
     }
     do_cycle(false);
   }
@@ -507,9 +607,13 @@ void SimService::Impl::shutdown_safely() {
   if (!drive_state_writer.wait_for_acknowledgments(kFinalDelivery)) {
     spdlog::debug("sim: final DriveState not acknowledged by every reader");
   }
+  std::string follower_timeouts;
+  for (const FollowerTrack& f : followers) {
+    follower_timeouts += fmt::format(", {} {} follower timeouts", f.timeouts, to_string(f.kind));
+  }
   spdlog::info("sim: stopped at cycle {}: STO, brakes engaged; {} missed commands, {} commands for future cycles, "
-               "{} slipped cycles, {} STO trips",
-               cycle, missed_commands, future_commands, slipped_cycles, supervisor.trips());
+               "{} slipped cycles, {} STO trips{}",
+               cycle, missed_commands, future_commands, slipped_cycles, supervisor.trips(), follower_timeouts);
 }
 
 int SimService::Impl::run() {

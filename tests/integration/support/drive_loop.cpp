@@ -9,7 +9,7 @@ namespace cdpr::integration {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr std::int32_t kHistoryDepth = 256;  // samples per reader between two takes
+constexpr std::int32_t kHistoryDepth = 4096;  // samples per reader between two takes (8 s at 500 Hz)
 constexpr std::size_t kBatch = 64;
 
 }  // namespace

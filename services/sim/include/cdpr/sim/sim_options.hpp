@@ -8,6 +8,11 @@
 //                                command
 //   --lockstep-start-timeout-ms N  lockstep: longest wait at cycle 0 for the first DriveCommand
 //                                (default 30000); afterwards the sim runs on with drives disabled
+//   --lockstep-follow LIST       lockstep: services the sim also waits for before stepping a cycle,
+//                                comma-separated: setpoint (cdpr-trajectory's PlatformSetpoint),
+//                                safety (cdpr-safety's SafetyState; run it with --heartbeat-cycles 1),
+//                                payload (cdpr-estimation's PayloadEstimate). Default none.
+//   --lockstep-follow-timeout-ms N  lockstep: longest wait for one follower per cycle (default 50)
 //   --load NAME                  load attached at start: M0 (= MP, nothing), a plate id of the cell
 //                                (M1, M2: plate under the magnets), or a named load of the cell
 //                                (MPNC, MP, MPM1, MPM2, ...; see sim_setup.hpp)
@@ -22,6 +27,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "cdpr/model/types.hpp"
 #include "cdpr/runtime/service/service_options.hpp"
@@ -39,11 +45,29 @@ enum class SimMode : std::uint8_t {
 
 [[nodiscard]] std::string_view to_string(SimMode mode) noexcept;
 
+// A service whose output for cycle k the lockstep sim waits for before stepping k -> k+1, so that
+// every service sees every cycle in order however loaded the machine is (the DriveCommand of
+// cdpr-control is always waited for).
+enum class LockstepFollower : std::uint8_t {
+  kSetpoint,  // PlatformSetpoint.cycle (cdpr-trajectory, one per DriveState)
+  kSafety,    // SafetyState.cycle (cdpr-safety with --heartbeat-cycles 1)
+  kPayload,   // PayloadEstimate.cycle (cdpr-estimation, one per DriveState)
+};
+inline constexpr std::size_t kLockstepFollowerCount = 3;
+
+[[nodiscard]] std::string_view to_string(LockstepFollower follower) noexcept;
+
+// "setpoint,safety,payload" (any subset, any order; empty = none). Throws std::invalid_argument
+// naming the unknown item.
+[[nodiscard]] std::vector<LockstepFollower> parse_lockstep_followers(std::string_view text);
+
 struct SimOptions {
   runtime::ServiceOptions service;
   SimMode mode = SimMode::kRealtime;
   std::chrono::milliseconds lockstep_timeout{100};         // > 0
   std::chrono::milliseconds lockstep_start_timeout{30000}; // >= 0
+  std::vector<LockstepFollower> lockstep_followers;        // waited for besides the DriveCommand
+  std::chrono::milliseconds lockstep_follow_timeout{50};   // > 0, per follower and cycle
   std::string load;                     // empty = nothing attached (MP)
   std::string calibration_file;         // empty = none
   std::optional<Vec6> start_pose;       // [m, m, m, rad, rad, rad] x y z roll pitch yaw

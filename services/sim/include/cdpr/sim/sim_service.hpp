@@ -13,6 +13,7 @@
 //           ServiceStatus through ServiceHost ("sim")
 //         Order within a cycle: SimTruth, CableTension, IoState, then DriveState last.
 //   reads   DriveCommand  torque for the step after the cycle it answers (drive_supervisor.hpp)
+//           PlatformSetpoint, PayloadEstimate  lockstep followers only (their cycle)
 //           SafetyState   STO / stale policy (drive_supervisor.hpp)
 //           IoCommand     magnets, water jet, tool axis (apply_mask), applied at the next step
 //           SimCommand    fault injection (fault_injector.hpp), applied at the next step
@@ -24,6 +25,10 @@
 //      while none is (never seen, or stale: then the sim runs at real-time pace);
 //      at k = 0 wait up to --lockstep-start-timeout-ms for the first command, re-publishing cycle 0
 //      every 100 ms for late joiners;
+//   2b. with --lockstep-follow: wait until each follower (PlatformSetpoint, SafetyState,
+//      PayloadEstimate) has published its output for k, at most --lockstep-follow-timeout-ms each;
+//      a follower more than 25 cycles behind (killed, hung) is not waited for until it catches up,
+//      so every live service sees every cycle however loaded the machine is;
 //   3. drain SafetyState, IoCommand and SimCommand (so anything acknowledged before the DriveCommand
 //      answering k applies to the step k -> k+1: deterministic);
 //   4. step the plant one period with the supervisor's decision; k <- k + 1; go to 1.
