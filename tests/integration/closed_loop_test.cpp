@@ -311,13 +311,17 @@ TEST_P(ClosedLoopRomp, FollowsTheTestTrajectory) {
 
   TestEnvironment env("romp");
   launch::ProcessGroup group(env.group_options());
-  group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 500, .load = c.load,
-                                .start_pose = kRompStart}));
+  const bool pc3 = std::string(c.architecture) == "PC3";
+  // The sim waits for the player's setpoint (and oracle payload estimate) of every cycle.
+  group.start(sim_process(env, {.mode = "lockstep",
+                                .lockstep_timeout_ms = 500,
+                                .load = c.load,
+                                .start_pose = kRompStart,
+                                .extra = {"--lockstep-follow", pc3 ? "setpoint,payload" : "setpoint"}}));
   group.start(env.service("control", {"--architecture", c.architecture, "--controller", c.controller}));
   const auto ready = group.wait_ready({"sim", "control"}, kReadyTimeout);
   ASSERT_TRUE(ready) << ready.message;
 
-  const bool pc3 = std::string(c.architecture) == "PC3";
   const double missing_mass = pc3 ? 0.0 : c.mass - cell.platform.mass;  // [kg] PC2 knows the platform
   DdsProbe probe(env);
   Recorder recorder(probe, &cell, missing_mass);
@@ -374,11 +378,8 @@ TEST_P(ClosedLoopRomp, FollowsTheTestTrajectory) {
   }
 }
 
-// Disabled in CI: the harness setpoint player falls behind the lockstep sim when the machine is
-// loaded (control then holds stale setpoints), which broke the error bounds in the clean-clone run;
-// run with --gtest_also_run_disabled_tests on a quiet machine. Figures: README.
 INSTANTIATE_TEST_SUITE_P(
-    DISABLED_Segment, ClosedLoopRomp,
+    Segment, ClosedLoopRomp,
     ::testing::Values(RompCase{"MPNC", 266.0, "PC2", "PD", 12.0}, RompCase{"MP", 366.0, "PC2", "PD", 12.0},
                       RompCase{"MPM1", 488.0, "PC2", "PD", 12.0}, RompCase{"MPM2", 615.0, "PC2", "PD", 12.0},
                       RompCase{"MPNC", 266.0, "PC2", "SML", 12.0}, RompCase{"MP", 366.0, "PC2", "SML", 12.0},
@@ -387,7 +388,7 @@ INSTANTIATE_TEST_SUITE_P(
                       RompCase{"MPM1", 488.0, "PC3", "PD", 12.0}, RompCase{"MPM2", 615.0, "PC3", "PD", 12.0}),
     case_name);
 
-INSTANTIATE_TEST_SUITE_P(DISABLED_Full, ClosedLoopRomp, ::testing::Values(RompCase{"MPM2", 615.0, "PC2", "SML", 60.0}),
+INSTANTIATE_TEST_SUITE_P(Full, ClosedLoopRomp, ::testing::Values(RompCase{"MPM2", 615.0, "PC2", "SML", 60.0}),
                          case_name);
 
 // ---------------------------------------------------------------------------------------------
@@ -420,10 +421,7 @@ TEST(ClosedLoopRowc, Tc2SotdaHoldsTheStartPoseWithEveryCableTaut) {
   EXPECT_LT(stats.max_excursion(start), 1e-3) << "[m]";
 }
 
-// Disabled: in the clean-clone run the lower cables went slack under the jet and 3160 cycles had an
-// infeasible distribution (the ROWC TC2 closed-loop issue of the README); it passed on the quieter
-// build tree with 5.9 N minimum.
-TEST(ClosedLoopRowc, DISABLED_Tc2SotdaKeepsTheTensionsInsideTheBoundsAlongTheTestLineWithTheJet) {
+TEST(ClosedLoopRowc, Tc2SotdaKeepsTheTensionsInsideTheBoundsAlongTheTestLineWithTheJet) {
   const CellModel& cell = test::cell("rowc");
   TestSummary summary;
   summary["architecture"] = "TC2-PD SOTDA nu 0.9";
@@ -434,7 +432,7 @@ TEST(ClosedLoopRowc, DISABLED_Tc2SotdaKeepsTheTensionsInsideTheBoundsAlongTheTes
 
   TestEnvironment env("rowc");
   launch::ProcessGroup group(env.group_options());
-  group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 500}));
+  group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 500, .extra = {"--lockstep-follow", "setpoint"}}));
   group.start(env.service("control", {"--architecture", "TC2", "--tda", "sotda", "--nu", "0.9"}));
   const auto ready = group.wait_ready({"sim", "control"}, kReadyTimeout);
   ASSERT_TRUE(ready) << ready.message;
