@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <csignal>
 #include <nlohmann/json.hpp>
 
@@ -49,6 +50,14 @@ TEST(Launcher, RunsAProgramInLockstepAndWritesTheReport) {
   EXPECT_TRUE(report["safety_events"].is_array());
   for (const char* key : {"p50", "p99", "max"}) EXPECT_GT(report["compute_time_us"][key].get<double>(), 0.0) << key;
   EXPECT_GT(report["realtime_factor"].get<double>(), 0.0);
+  EXPECT_EQ(report["program_runs"].get<int>(), 1);
+  // Every service's own figures (ServiceStatus): one process each, every drive cycle processed.
+  for (const char* name : {"sim", "control", "trajectory", "estimation", "safety"}) {
+    ASSERT_TRUE(report["services"].contains(name)) << name;
+    const nlohmann::json& service = report["services"][name];
+    EXPECT_EQ(service["starts"].get<int>(), 1) << name;
+    EXPECT_GT(service["cycles"].get<std::uint64_t>(), 1000u) << name;
+  }
   // The square is followed. ROMP's default PC3 holds the encoders' home reference: the platform
   // sinks by the cable stretch under its weight (about 26 mm, the effect PCE removes), so z is
   // allowed more than x and y.
@@ -92,6 +101,37 @@ TEST(Launcher, BadCellFileAndBadOptionsAreRefusedBeforeAnythingStarts) {
   status = group.wait_exit("launcher-bad-option", 60s);
   EXPECT_EQ(exit_code(status), 2);
   EXPECT_NE(read_text(group.info("launcher-bad-option").stderr_log).find("--architecture 'PC9'"), std::string::npos);
+
+  spec = launcher_process(env, {"--lockstep", "--program", "romp-test-trajectory", "--repeat"});
+  spec.name = "launcher-endless-repeat";
+  group.start(spec);
+  status = group.wait_exit("launcher-endless-repeat", 60s);
+  EXPECT_NE(exit_code(status), 0);
+  EXPECT_NE(read_text(group.info("launcher-endless-repeat").stderr_log).find("--repeat"), std::string::npos);
+}
+
+TEST(Launcher, RepeatStartsTheProgramAgainUntilTheDuration) {
+  TestEnvironment env("romp");
+  TestSummary summary;
+  const fs::path run_dir = env.log_directory() / "run";
+  const fs::path report_path = run_dir / "report.json";
+  launch::ProcessGroup group(env.group_options());
+  const fs::path program = source_dir() / "tests" / "data" / "gcode" / "golden" / "square_g61.ngc";
+  group.start(launcher_process(env, {"--lockstep", "--headless", "--program", program.string(), "--repeat",
+                                     "--duration", "40", "--run-dir", run_dir.string(), "--report",
+                                     report_path.string()}));
+  const auto status = group.wait_exit("launcher", 400s);
+  ASSERT_TRUE(status.has_value()) << "the launcher did not finish within 400 s";
+  EXPECT_EQ(exit_code(status), 0) << group.stderr_tail("launcher", 40);
+  ASSERT_TRUE(fs::exists(report_path)) << group.stderr_tail("launcher", 40);
+  const nlohmann::json report = nlohmann::json::parse(read_text(report_path));
+  summary["program_runs"] = report["program_runs"];
+  summary["drive_time_s"] = report["drive_time_s"];
+  EXPECT_EQ(report["end_reason"].get<std::string>(), "duration reached");
+  EXPECT_TRUE(report["completed"].get<bool>());
+  EXPECT_GE(report["program_runs"].get<int>(), 2);
+  EXPECT_GE(report["drive_time_s"].get<double>(), 39.0);
+  EXPECT_FALSE(report["tension_n"]["any_slack"].get<bool>());
 }
 
 TEST(Launcher, PlanListsTheServicesInStartOrder) {
@@ -105,6 +145,30 @@ TEST(Launcher, PlanListsTheServicesInStartOrder) {
   std::vector<std::string> names;
   for (const auto& service : plan["services"]) names.push_back(service["name"]);
   EXPECT_EQ(names, (std::vector<std::string>{"sim", "safety", "estimation", "control", "trajectory", "gateway"}));
+
+  // Lockstep: the sim follows trajectory, safety and estimation; safety publishes every cycle.
+  group.start([&] {
+    launch::ProcessSpec spec = launcher_process(env, {"--print-plan", "--json", "--lockstep", "--run-dir",
+                                                      (env.log_directory() / "plan-lockstep").string()});
+    spec.name = "launcher-lockstep";
+    return spec;
+  }());
+  ASSERT_EQ(exit_code(group.wait_exit("launcher-lockstep", 60s)), 0);
+  const std::string text = read_text(group.info("launcher-lockstep").stdout_log);
+  const nlohmann::json lockstep = nlohmann::json::parse(text.substr(text.find('{')));
+  const auto arguments_of = [&](const std::string& name) {
+    for (const auto& service : lockstep["services"]) {
+      if (service["name"] == name) return service["arguments"].get<std::vector<std::string>>();
+    }
+    return std::vector<std::string>{};
+  };
+  const auto sim = arguments_of("sim");
+  const auto follow = std::find(sim.begin(), sim.end(), "--lockstep-follow");
+  ASSERT_NE(follow, sim.end());
+  ASSERT_NE(follow + 1, sim.end());
+  EXPECT_EQ(*(follow + 1), "setpoint,safety,payload");
+  const auto safety = arguments_of("safety");
+  EXPECT_NE(std::find(safety.begin(), safety.end(), "--heartbeat-cycles"), safety.end());
 }
 
 TEST(Launcher, CtrlCStopsAnInteractiveRunWithNothingLeftBehind) {

@@ -36,6 +36,7 @@ void add_launch_options(CLI::App& app, LaunchOptions& options) {
   app.add_option("--load", options.load, "load attached at start: M0 (platform alone), a plate id (M1, M2) or a named load");
   app.add_option("--duration", options.duration, "[s] drive time to run (default: until the program ends, or Ctrl-C)")
       ->check(CLI::PositiveNumber);
+  app.add_flag("--repeat", options.repeat, "start the program again each time it completes, until --duration (soak runs)");
   app.add_option("--report", options.report, "report JSON (default: <run dir>/report.json)");
   app.add_flag("--headless", options.headless, "no gateway and HMI");
   app.add_option("--port", options.port, "gateway HTTP + WebSocket port")->capture_default_str();
@@ -53,6 +54,13 @@ void add_launch_options(CLI::App& app, LaunchOptions& options) {
                "keep the power-on interlock: the cell stays STOPPED until a maintainer resets it");
   app.add_flag("--record", options.record,
                "record the cell's topics into MCAP files in <run dir>/recordings (cdpr-recorder)");
+  app.add_option("--record-max-total-mb", options.record_max_total_mb,
+                 "[MiB] disk budget of the recordings: the oldest files are deleted beyond it")
+      ->check(CLI::Range(1U, 1048576U))
+      ->capture_default_str();
+  app.add_option("--record-max-file-mb", options.record_max_file_mb, "[MiB] rotate to a new MCAP file at this size")
+      ->check(CLI::Range(1U, 65536U))
+      ->capture_default_str();
   app.add_flag("--restart-services", options.restart_services,
                "restart a service that exits (not the sim) 2 s later; the cell stays stopped until a reset");
   app.add_option("--run-dir", options.run_dir, "directory of the run's logs and report (default: runs/<cell>-<time>)");
@@ -77,6 +85,9 @@ void validate(const LaunchOptions& options) {
   check_choice("--estimator-model", options.estimator_model, std::array<std::string_view, 2>{"points", "pulleys"});
   check_choice("--estimator-source", options.estimator_source,
                std::array<std::string_view, 3>{"sensors", "torques", "raw-torques"});
+  if (options.repeat && (options.program.empty() || !options.duration)) {
+    throw std::invalid_argument("--repeat: needs --program and --duration (the run would never end)");
+  }
   if (options.nu && !(*options.nu >= 0.0 && *options.nu < 1.0)) {
     throw std::invalid_argument("--nu " + std::to_string(*options.nu) + ": expected a value in [0, 1)");
   }

@@ -302,6 +302,7 @@ int run_cell(const LaunchOptions& options) {
     const std::uint64_t start_cycle = recorder.last_cycle();
     const auto duration_cycles = options.duration ? static_cast<std::uint64_t>(*options.duration * cell.control.rate) : 0;
     bool running_seen = false;
+    int program_runs = program.first.empty() ? 0 : 1;
     std::map<std::string, std::chrono::steady_clock::time_point> dead_since_by_name;
     std::string end_reason = "stopped by the operator";
     while (!host.wait_for_stop(20ms)) {
@@ -337,6 +338,7 @@ int run_cell(const LaunchOptions& options) {
       }
       if (duration_cycles > 0 && recorder.last_cycle() >= start_cycle + duration_cycles) {
         end_reason = "duration reached";
+        completed = completed || options.repeat;  // a soak run ends by its duration
         break;
       }
       if (program.first.empty()) continue;
@@ -353,6 +355,22 @@ int run_cell(const LaunchOptions& options) {
         break;
       }
       if (running_seen && is_motion_done(motion.state)) {
+        if (options.repeat) {
+          // Soak: the same program again (loaded anew: a finished program is not restarted).
+          running_seen = false;
+          const std::uint64_t again = recorder.load_program(program.first, program.second);
+          const bool loaded = wait_until([&] { return recorder.motion().last_request_id == again; }, 30s, host) &&
+                              recorder.motion().last_request_accepted;
+          const std::uint64_t start_again = loaded ? recorder.start_program() : 0;
+          if (!loaded || !wait_until([&] { return recorder.motion().last_request_id == start_again; }, 30s, host) ||
+              !recorder.motion().last_request_accepted) {
+            end_reason = "repeat refused: " + recorder.motion().last_request_reason;
+            break;
+          }
+          ++program_runs;
+          recorder.note_event("launcher", "program started again (run " + std::to_string(program_runs) + ")");
+          continue;
+        }
         completed = true;
         end_reason = "program completed";
         break;
@@ -369,6 +387,7 @@ int run_cell(const LaunchOptions& options) {
     nlohmann::json report = recorder.make_report(completed, wall_seconds);
     report["end_reason"] = end_reason;
     report["program"] = program.first;
+    report["program_runs"] = program_runs;
     report["run_dir"] = run_dir.string();
     const fs::path report_path = options.report.empty() ? run_dir / "report.json" : fs::absolute(options.report);
     if (report_path.has_parent_path()) fs::create_directories(report_path.parent_path());

@@ -6,6 +6,8 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <deque>
+#include <map>
 #include <mutex>
 #include <numbers>
 #include <span>
@@ -22,6 +24,21 @@ namespace {
 
 constexpr std::int32_t kRecorderDepth = 512;  // reader history of the periodic topics
 constexpr std::size_t kBatch = 64;
+// The per-cycle logs keep the newest kLogSeconds of drive time: an interactive run of hours keeps a
+// bounded memory, and its report covers the last kLogSeconds (window_cycles says which).
+constexpr double kLogSeconds = 180.0;
+
+// Newest ServiceStatus figures of one service.
+struct ServiceFigures {
+  int pid{0};
+  int state{0};                        // cdpr_LifecycleState
+  std::uint64_t cycles{0};
+  std::uint64_t missed_deadlines{0};
+  std::int64_t compute_p50_ns{0};
+  std::int64_t compute_p99_ns{0};
+  std::int64_t compute_max_ns{0};
+  std::uint64_t starts{0};             // distinct pids seen
+};
 
 struct TruthSample {
   std::uint64_t cycle;
@@ -108,6 +125,7 @@ struct RunRecorder::Impl {
         safety_states(host.make_reader<cdpr_SafetyState>()),
         motion_states(host.make_reader<cdpr_MotionStatus>()),
         part_events(host.make_reader<cdpr_PartEvent>()),
+        service_statuses(host.subscriber(), recorder_qos<cdpr_ServiceStatus>(cell.control.rate)),
         motion_requests(host.make_writer<cdpr_MotionRequest>()),
         safety_requests(host.make_writer<cdpr_SafetyRequest>()),
         waitset(host.participant()) {
@@ -119,6 +137,7 @@ struct RunRecorder::Impl {
     waitset.attach(safety_states, 6);
     waitset.attach(motion_states, 7);
     waitset.attach(part_events, 8);
+    waitset.attach(service_statuses, 10);
     waitset.attach(stop_guard, 9);
     thread = std::thread([this] { loop(); });
   }
@@ -133,6 +152,8 @@ struct RunRecorder::Impl {
     dds::OwnedSample<cdpr_SafetyState> safety_sample;
     dds::OwnedSample<cdpr_MotionStatus> motion_sample;
     std::array<dds::OwnedSample<cdpr_PartEvent>, 8> part_batch;
+    std::array<dds::OwnedSample<cdpr_ServiceStatus>, 16> status_batch;
+    const auto log_cycles = static_cast<std::uint64_t>(kLogSeconds * cell.control.rate);
     while (!stopping.load()) {
       (void)waitset.wait(std::chrono::milliseconds(50), fired);
       std::lock_guard lock(mutex);
@@ -189,6 +210,28 @@ struct RunRecorder::Impl {
                           std::string(part_name(e.kind)) + " " + std::string(dds::view(e.plate_id)) + " (" +
                               std::string(dds::view(e.category)) + "), " + std::to_string(e.mass) + " kg, line " +
                               std::to_string(e.program_line)});
+      }
+      const auto statuses = service_statuses.take_all(std::span(status_batch));
+      for (std::size_t i = 0; i < statuses.count; ++i) {
+        const cdpr_ServiceStatus& st = *status_batch[i];
+        ServiceFigures& f = services[std::string(dds::view(st.name))];
+        if (st.pid != f.pid) ++f.starts;
+        f.pid = st.pid;
+        f.state = static_cast<int>(st.state);
+        f.cycles = st.cycles;
+        f.missed_deadlines = st.missed_deadlines;
+        f.compute_p50_ns = st.compute_p50_ns;
+        f.compute_p99_ns = st.compute_p99_ns;
+        f.compute_max_ns = st.compute_max_ns;
+      }
+      // Bounded logs: drop what is older than kLogSeconds of drive time.
+      if (last_cycle > log_cycles) {
+        const std::uint64_t cutoff = last_cycle - log_cycles;
+        while (!truth_log.empty() && truth_log.front().cycle < cutoff) truth_log.pop_front();
+        while (!control_log.empty() && control_log.front().cycle < cutoff) control_log.pop_front();
+        while (!payload_log.empty() && payload_log.front().cycle < cutoff) payload_log.pop_front();
+        setpoint_log.erase(setpoint_log.begin(), setpoint_log.lower_bound(cutoff));
+        trimmed_before = std::max(trimmed_before, cutoff);
       }
     }
   }
@@ -251,16 +294,19 @@ struct RunRecorder::Impl {
   dds::Reader<cdpr_SafetyState> safety_states;
   dds::Reader<cdpr_MotionStatus> motion_states;
   dds::Reader<cdpr_PartEvent> part_events;
+  dds::Reader<cdpr_ServiceStatus> service_statuses;
   dds::Writer<cdpr_MotionRequest> motion_requests;
   dds::Writer<cdpr_SafetyRequest> safety_requests;
   dds::GuardCondition stop_guard{host.participant()};
   dds::WaitSet waitset;
 
   mutable std::mutex mutex;  // guards everything below
-  std::vector<TruthSample> truth_log;
-  std::unordered_map<std::uint64_t, std::array<double, 3>> setpoint_log;
-  std::vector<ControlSample> control_log;
-  std::vector<PayloadSample> payload_log;
+  std::deque<TruthSample> truth_log;
+  std::map<std::uint64_t, std::array<double, 3>> setpoint_log;
+  std::deque<ControlSample> control_log;
+  std::deque<PayloadSample> payload_log;
+  std::uint64_t trimmed_before{0};  // the logs hold no cycle before this one
+  std::map<std::string, ServiceFigures> services;
   std::vector<RecordedEvent> events;
   SafetyView safety_view;
   MotionView motion_view;
@@ -341,13 +387,15 @@ nlohmann::json RunRecorder::make_report(bool completed, double wall_seconds) con
   constexpr double kDeg = 180.0 / std::numbers::pi;
 
   // The window: [window_start, last truth cycle]; the error statistics use its second half.
-  std::uint64_t end_cycle = d.window_start;
+  // Statistics over what the bounded logs still hold; drive time over the whole run.
+  const std::uint64_t stats_start = std::max(d.window_start, d.trimmed_before);
+  std::uint64_t end_cycle = stats_start;
   for (const TruthSample& s : d.truth_log) end_cycle = std::max(end_cycle, s.cycle);
-  const std::uint64_t half = d.window_start + (end_cycle - d.window_start) / 2;
+  const std::uint64_t half = stats_start + (end_cycle - stats_start) / 2;
 
   nlohmann::json report;
   report["cell"] = d.cell.name;
-  report["window_cycles"] = {d.window_start, end_cycle};
+  report["window_cycles"] = {stats_start, end_cycle};
   const double drive_seconds = static_cast<double>(end_cycle - d.window_start) / rate;
   report["drive_time_s"] = drive_seconds;
   report["wall_time_s"] = wall_seconds;
@@ -359,7 +407,7 @@ nlohmann::json RunRecorder::make_report(bool completed, double wall_seconds) con
   std::size_t joint_count = 0;
   std::vector<double> compute_us;
   for (const ControlSample& s : d.control_log) {
-    if (s.cycle < d.window_start) continue;
+    if (s.cycle < stats_start) continue;
     compute_us.push_back(static_cast<double>(s.compute_ns) * 1e-3);
     if (s.cycle < half) continue;
     ++joint_count;
@@ -386,7 +434,7 @@ nlohmann::json RunRecorder::make_report(bool completed, double wall_seconds) con
   double truth_mass_sum = 0.0;
   std::size_t truth_mass_count = 0;
   for (const TruthSample& s : d.truth_log) {
-    if (s.cycle < d.window_start) continue;
+    if (s.cycle < stats_start) continue;
     for (int c = 0; c < 8; ++c) {
       t_min[c] = std::min(t_min[c], s.tension[c]);
       t_max[c] = std::max(t_max[c], s.tension[c]);
@@ -460,6 +508,20 @@ nlohmann::json RunRecorder::make_report(bool completed, double wall_seconds) con
                                {"p99", quantile(compute_us, 0.99)},
                                {"max", compute_us.empty() ? 0.0 : *std::max_element(compute_us.begin(), compute_us.end())},
                                {"samples", compute_us.size()}};
+  // Every service's own figures from its newest ServiceStatus (compute time per cycle, missed
+  // deadlines = cycles whose compute time exceeded the period, starts = processes seen).
+  nlohmann::json services = nlohmann::json::object();
+  for (const auto& [name, f] : d.services) {
+    services[name] = {{"pid", f.pid},
+                      {"state", f.state},
+                      {"cycles", f.cycles},
+                      {"missed_deadlines", f.missed_deadlines},
+                      {"compute_p50_us", static_cast<double>(f.compute_p50_ns) * 1e-3},
+                      {"compute_p99_us", static_cast<double>(f.compute_p99_ns) * 1e-3},
+                      {"compute_max_us", static_cast<double>(f.compute_max_ns) * 1e-3},
+                      {"starts", f.starts}};
+  }
+  report["services"] = services;
   return report;
 }
 

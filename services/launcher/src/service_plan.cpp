@@ -94,8 +94,9 @@ std::vector<ServiceLaunch> service_plan(const LaunchOptions& options, const Plan
   if (options.record) {
     ServiceLaunch recorder{"recorder", "cdpr-recorder", common("recorder")};
     recorder.arguments.insert(recorder.arguments.end(),
-                              {"--out", (paths.run_dir / "recordings").string(), "--max-file-mb", "256", "--max-file-s",
-                               "600", "--max-total-mb", "4096"});
+                              {"--out", (paths.run_dir / "recordings").string(), "--max-file-mb",
+                               std::to_string(options.record_max_file_mb), "--max-file-s", "600", "--max-total-mb",
+                               std::to_string(options.record_max_total_mb)});
     plan.push_back(std::move(recorder));
   }
 

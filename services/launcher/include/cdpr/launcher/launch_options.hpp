@@ -3,11 +3,12 @@
 // the experiment overrides handed to the services, and where the run's files go.
 //
 //   deploy/run CELL [--lockstep|--realtime] [--program NAME|FILE] [--load M0|M1|M2|MP...]
-//              [--duration s] [--report PATH.json] [--headless] [--port N]
+//              [--duration s] [--repeat] [--report PATH.json] [--headless] [--port N]
 //              [--architecture PC1|PC2|PC2+|PC3|PCE|TC1|TC2] [--controller PD|SML]
 //              [--tda barycenter|sotda] [--nu NU] [--known-mass KG]
 //              [--estimator-model points|pulleys] [--estimator-source sensors|torques|raw-torques]
-//              [--require-reset] [--restart-services] [--record] [--run-dir DIR] [--domain N] [--log-level LEVEL] [--print-plan]
+//              [--require-reset] [--restart-services] [--record] [--record-max-total-mb N]
+//              [--record-max-file-mb N] [--run-dir DIR] [--domain N] [--log-level LEVEL] [--print-plan]
 //
 // CELL is a reference cell name (romp, rowc: deploy/cells/<name>.textproto) or a cell file.
 
@@ -31,6 +32,8 @@ struct LaunchOptions {
   std::string program;                       // built-in program name or G-code file; empty = none
   std::string load;                          // sim --load (M0 = the platform alone)
   std::optional<double> duration;            // [s] drive time to run (default: the program's end)
+  bool repeat{false};                        // start the program again when it completes, until
+                                             // --duration (soak runs)
   std::filesystem::path report;              // report JSON; empty = <run dir>/report.json
   bool headless{false};                      // no gateway / HMI
   std::uint16_t port{8765};                  // gateway HTTP + WebSocket port
@@ -45,6 +48,8 @@ struct LaunchOptions {
   std::string calibration_file;              // calibration file given to every service
   bool require_reset{false};                 // keep the power-on interlock until an operator resets
   bool record{false};                        // also run cdpr-recorder into <run dir>/recordings
+  std::uint32_t record_max_total_mb{4096};   // [MiB] disk budget of the recordings (oldest deleted)
+  std::uint32_t record_max_file_mb{256};     // [MiB] rotation size of one MCAP file
   bool restart_services{false};              // restart a service that exits (not the sim), like
                                              // compose's restart policy; the safety latch stays
   std::filesystem::path run_dir;             // logs, report, parts log; empty = runs/<cell>-<time>

@@ -2,14 +2,16 @@
 // RunRecorder: the launcher's view of a running cell. A background thread takes every sample of
 // the topics a run report needs (SimTruth, PlatformSetpoint, ControlStatus, PayloadEstimate,
 // DriveState) and the state topics (SafetyState, MotionStatus, PartEvent, ServiceStatus) and keeps
-// them in memory (a 60 s run at 500 Hz is ~30 000 samples per topic, a few MB). The launcher sends
-// its requests (MotionRequest, SafetyRequest) through it.
+// the newest 180 s of drive time in memory (90 000 samples per topic at 500 Hz, some 30 MB: an
+// interactive run of hours stays bounded; the report of a longer run covers its last 180 s). The
+// launcher sends its requests (MotionRequest, SafetyRequest) through it.
 //
 // Report (make_report): per-motor joint errors in degrees (ControlStatus e_q, motor side) and the
 // Cartesian error (SimTruth position minus PlatformSetpoint position of the same drive cycle, F_b)
 // over the second half of the recorded window; tension min/max over the whole window (SimTruth);
 // the payload estimate (total mass and centre of mass, F_p) against the truth; safety events;
-// control compute time percentiles; the realtime factor (drive time / wall time).
+// control compute time percentiles; the realtime factor (drive time / wall time); every service's
+// newest ServiceStatus figures (cycles, missed deadlines, compute-time percentiles, starts).
 
 #include <chrono>
 #include <cstdint>

@@ -1,0 +1,147 @@
+#!/usr/bin/env bash
+# Soak test: the ROWC cleaning raster (deploy/programs/rowc-cleaning.ngc) in realtime, started again
+# each time it completes, for SECONDS of drive time with the recorder on (small disk budget so that
+# rotation and deletion happen). Checks:
+#   - the run ends by its duration (no safety stop, no service lost);
+#   - no memory growth: every service's RSS at the end is within max(4 MiB, 5 %) of its RSS after
+#     the warm-up (60 s, or a tenth of a short run);
+#   - no slipped drive cycles (cdpr-sim's realtime clock), compute overruns (cycles whose compute
+#     time exceeded the period, from ServiceStatus) below 0.1 % of the cycles of every service;
+#   - the recordings never exceed their budget (+ one file being written).
+# Usage: soak_test.sh CDPR_LAUNCH WORK_DIR [SECONDS]   (CDPR_SOAK_SECONDS overrides SECONDS)
+set -euo pipefail
+launch=$1
+work=$2
+seconds=${CDPR_SOAK_SECONDS:-${3:-600}}
+budget_mb=64
+file_mb=16
+
+run_dir="$work/soak-run-$$"
+rm -rf "$run_dir"
+mkdir -p "$run_dir"
+domain=$((150 + $$ % 80))
+partition="soak-$$"
+samples="$run_dir/rss.tsv"
+
+echo "soak: ROWC cleaning raster, realtime, ${seconds} s, recorder budget ${budget_mb} MiB, run dir $run_dir"
+"$launch" rowc --realtime --headless --program rowc-cleaning --repeat --duration "$seconds" \
+  --record --record-max-total-mb "$budget_mb" --record-max-file-mb "$file_mb" \
+  --run-dir "$run_dir" --report "$run_dir/report.json" --domain "$domain" --partition "$partition" \
+  >"$run_dir/launcher.out" 2>&1 &
+launcher=$!
+cleanup() {
+  if kill -0 "$launcher" 2>/dev/null; then
+    kill -INT "$launcher" 2>/dev/null || true
+    for _ in $(seq 1 100); do kill -0 "$launcher" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$launcher" 2>/dev/null || true
+  fi
+}
+trap cleanup EXIT
+
+# The services of this run: every process whose command line names our partition.
+service_pids() {
+  local pid
+  for pid in $(pgrep -f -- "--partition $partition" || true); do
+    [[ "$pid" == "$launcher" ]] && continue
+    local exe
+    exe=$(basename "$(readlink "/proc/$pid/exe" 2>/dev/null || echo unknown)")
+    [[ "$exe" == cdpr-* ]] && echo "$pid $exe"
+  done
+}
+rss_kib() { awk '/^VmRSS:/ {print $2}' "/proc/$1/status" 2>/dev/null || echo 0; }
+
+warmup=$((seconds / 10 < 60 ? seconds / 10 : 60))
+deadline=$((SECONDS + seconds + 180))   # wall-clock bound: drive time + start-up and stop margin
+start_wall=$SECONDS
+max_disk=0
+printf 'wall_s\tpid\tservice\trss_kib\n' >"$samples"
+while kill -0 "$launcher" 2>/dev/null; do
+  if ((SECONDS > deadline)); then
+    echo "soak: FAIL: the run did not end within $((seconds + 180)) s of wall time"
+    exit 1
+  fi
+  elapsed=$((SECONDS - start_wall))
+  if ((elapsed >= warmup)); then
+    while read -r pid exe; do
+      [[ -z "$pid" ]] && continue
+      printf '%s\t%s\t%s\t%s\n' "$elapsed" "$pid" "$exe" "$(rss_kib "$pid")" >>"$samples"
+    done < <(service_pids)
+  fi
+  if [[ -d "$run_dir/recordings" ]]; then
+    disk=$(du -sb "$run_dir/recordings" | cut -f1)
+    ((disk > max_disk)) && max_disk=$disk
+  fi
+  sleep 5
+done
+set +e
+wait "$launcher"
+status=$?
+set -e
+trap - EXIT
+echo "soak: launcher exit status $status"
+tail -n 3 "$run_dir/launcher.out"
+
+python3 - "$run_dir" "$samples" "$max_disk" "$budget_mb" "$file_mb" "$status" <<'EOF'
+import json, re, sys, glob, os
+run_dir, samples, max_disk, budget_mb, file_mb, status = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5]), int(sys.argv[6])
+failures = []
+report = json.load(open(os.path.join(run_dir, "report.json")))
+print(f"soak: end reason '{report['end_reason']}', drive time {report['drive_time_s']:.1f} s, "
+      f"realtime factor {report['realtime_factor']:.3f}, program runs {report['program_runs']}")
+if status != 0 or not report["completed"] or report["end_reason"] != "duration reached":
+    failures.append(f"the run did not end by its duration: exit {status}, end reason '{report['end_reason']}'")
+# Safety: only the power-on interlock (STOPPED, then NORMAL) may appear.
+events = report["safety_events"]
+normal_seen = False
+for e in events:
+    if e["text"].startswith("NORMAL"):
+        normal_seen = True
+    elif normal_seen:
+        failures.append(f"safety event at {e['time_s']:.2f} s: {e['text']}")
+if not normal_seen:
+    failures.append("the cell never reached NORMAL")
+# Deadlines: slipped drive cycles (sim log) and compute overruns (ServiceStatus).
+sim_log = open(os.path.join(run_dir, "sim.stderr.log")).read()
+m = re.findall(r"(\d+) slipped cycles", sim_log)
+slipped = int(m[-1]) if m else None
+print(f"soak: slipped drive cycles {slipped}")
+if slipped is None:
+    failures.append("cdpr-sim's final line (slipped cycles) is missing")
+elif slipped != 0:
+    failures.append(f"{slipped} drive cycles slipped")
+for name, f in sorted(report["services"].items()):
+    if f["cycles"] == 0:
+        continue
+    share = f["missed_deadlines"] / f["cycles"]
+    print(f"soak: {name:11s} cycles {f['cycles']:7d}  overruns {f['missed_deadlines']:4d} ({100*share:.3f} %)  "
+          f"compute p50 {f['compute_p50_us']:7.1f} us  p99 {f['compute_p99_us']:7.1f} us  max {f['compute_max_us']:8.1f} us  starts {f['starts']}")
+    if share > 0.001:
+        failures.append(f"{name}: {f['missed_deadlines']} of {f['cycles']} cycles over the period (> 0.1 %)")
+    if f["starts"] != 1:
+        failures.append(f"{name}: {f['starts']} processes seen (a restart)")
+# Memory: RSS after the warm-up against the end, per process.
+first, last = {}, {}
+for line in open(samples).read().splitlines()[1:]:
+    t, pid, exe, rss = line.split("\t")
+    key = (pid, exe)
+    first.setdefault(key, int(rss))
+    last[key] = int(rss)
+if not first:
+    failures.append("no RSS sample taken")
+for key in sorted(first, key=lambda k: k[1]):
+    growth = last[key] - first[key]
+    limit = max(4096, first[key] // 20)
+    print(f"soak: {key[1]:17s} RSS {first[key]/1024:7.1f} MiB -> {last[key]/1024:7.1f} MiB ({growth:+d} KiB, limit {limit} KiB)")
+    if growth > limit:
+        failures.append(f"{key[1]}: RSS grew by {growth} KiB (limit {limit} KiB)")
+# Disk: the recordings stay inside the budget (+ the file being written).
+files = glob.glob(os.path.join(run_dir, "recordings", "*.mcap"))
+print(f"soak: recordings peak {max_disk/2**20:.1f} MiB, budget {budget_mb} MiB, {len(files)} files at the end")
+if not files:
+    failures.append("no recording written")
+if max_disk > (budget_mb + file_mb) * 2**20:
+    failures.append(f"recordings reached {max_disk} bytes, budget {budget_mb} MiB + one {file_mb} MiB file")
+for f in failures:
+    print("soak: FAIL:", f)
+sys.exit(1 if failures else 0)
+EOF
