@@ -185,29 +185,55 @@ TEST(ControlCycle, DesiredJointMotionMatchesTheIgmByFiniteDifferences) {
   EXPECT_GT((up.q_d - mid.q_d).minCoeff(), 0.0);
 }
 
-TEST(ControlCycle, PceCorrectionEqualsTheElasticElongation) {
+TEST(ControlCycle, PceCorrectionEqualsTheElasticElongationOfTheFeedforwardTensions) {
   const CellModel& cell = test::cell("romp");
   ControlCycle pce(cell, options_for(Architecture::kPCE, ControllerKind::kPD));
   ControlCycle pc2p(cell, options_for(Architecture::kPC2Plus, ControllerKind::kPD));
+  std::mt19937 rng(8);
+  ControlInput in = input_near(pce, test::random_pose(cell, rng, 0.3, 0.05), rng);
+  in.measured_tensions.reset();  // not needed: the elongation of t_d = W+ w_ff
+  pce.reset(in);
+  pc2p.reset(in);
+  ControlOutput a, b;
+  ASSERT_EQ(pce.update(in, a), ControlStatus::kOk);
+  ASSERT_EQ(pc2p.update(in, b), ControlStatus::kOk);
+  // The feedforward tensions carry the platform: W t_d = w_ff.
+  ASSERT_GT(a.t_desired.norm(), 0.0);
+  const CableVector dl = elastic_elongations(cell, a.l_d, a.t_desired, cell.calibration_tensions);
+  EXPECT_LE((a.delta_l_E - dl).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LE((a.delta_q_E - dl.cwiseQuotient(length_per_radian(cell))).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LE((a.q_d - b.q_d - a.delta_q_E).cwiseAbs().maxCoeff(), 1e-9);
+  // Hand computation for cable 1: (l + L_WA)(t - t_cal) / (E S).
+  const double dl1 = (a.l_d(0) + cell.cables[0].dead_length) * (a.t_desired(0) - cell.calibration_tensions(0)) /
+                     (cell.cables[0].young_modulus * cell.cables[0].cross_section);
+  EXPECT_NEAR(a.delta_l_E(0), dl1, 1e-15);
+  // A heavier known mass stretches the cables more: the motors wind in further on the whole.
+  MassProperties heavier = cell.platform;
+  heavier.mass *= 1.5;
+  heavier.inertia_at_com *= 1.5;
+  in.known_mass = heavier;
+  ControlOutput c;
+  ASSERT_EQ(pce.update(in, c), ControlStatus::kOk);
+  EXPECT_GT(c.t_desired.sum(), a.t_desired.sum());
+  EXPECT_GT(c.delta_l_E.sum(), a.delta_l_E.sum());
+}
+
+TEST(ControlCycle, PceOnMeasuredTensionsUsesTheFilteredTensions) {
+  const CellModel& cell = test::cell("romp");
+  ControlCycleOptions options = options_for(Architecture::kPCE, ControllerKind::kPD);
+  options.pce_tensions = PceTensions::kMeasured;
+  ControlCycle pce(cell, options);
   std::mt19937 rng(8);
   ControlInput in = input_near(pce, test::random_pose(cell, rng, 0.3, 0.05), rng);
   CableVector t;
   t << 900, 1200, 700, 1500, 1000, 800, 1300, 1100;  // heavier than at calibration
   in.measured_tensions = t;
   pce.reset(in);
-  pc2p.reset(in);
-  ControlOutput a, b;
+  ControlOutput a;
   ASSERT_EQ(pce.update(in, a), ControlStatus::kOk);
-  ASSERT_EQ(pc2p.update(in, b), ControlStatus::kOk);
   const CableVector dl = elastic_elongations(cell, a.l_d, t, cell.calibration_tensions);
   EXPECT_LE((a.delta_l_E - dl).cwiseAbs().maxCoeff(), 1e-12);
-  EXPECT_LE((a.delta_q_E - dl.cwiseQuotient(length_per_radian(cell))).cwiseAbs().maxCoeff(), 1e-9);
-  EXPECT_LE((a.q_d - b.q_d - a.delta_q_E).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_GT(a.delta_q_E.minCoeff(), 0.0);  // stretched cables: wind in more
-  // Hand computation for cable 1: (l + L_WA)(t - t_cal) / (E S).
-  const double dl1 = (a.l_d(0) + cell.cables[0].dead_length) * (t(0) - cell.calibration_tensions(0)) /
-                     (cell.cables[0].young_modulus * cell.cables[0].cross_section);
-  EXPECT_NEAR(a.delta_l_E(0), dl1, 1e-15);
   // Without tensions the correction is zero and the cycle says why.
   in.measured_tensions.reset();
   EXPECT_EQ(pce.update(in, a), ControlStatus::kMissingTensions);

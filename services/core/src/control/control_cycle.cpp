@@ -231,7 +231,10 @@ ControlStatus ControlCycle::prepare(const ControlInput& in, ControlOutput& out) 
   out.delta_q_E.setZero();
   out.delta_q_t.setZero();
   if (arch == Architecture::kPCE) {
-    if (in.measured_tensions) {
+    if (options_.pce_tensions == PceTensions::kFeedforward) {
+      out.delta_l_E = elastic_elongations(cell_, out.l_d, out.t_desired, cell_.calibration_tensions);
+      out.delta_q_E = out.delta_l_E.cwiseQuotient(rho_);
+    } else if (in.measured_tensions) {
       out.delta_l_E = elastic_elongations(cell_, out.l_d, out.tensions_filtered,
                                           cell_.calibration_tensions);
       out.delta_q_E = out.delta_l_E.cwiseQuotient(rho_);

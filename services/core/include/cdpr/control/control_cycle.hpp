@@ -12,8 +12,14 @@
 //                                                               last valid estimate, the platform
 //                                                               before the first)
 //   PCE   PC2+ (or PC3, Options::pce_mass_source) with q_d += delta_q_E,
-//         delta_q_E = (N/r_w) delta_l_E, delta_l_E = (l_d + L_WA)(t - t_cal)/(E S) from the
-//         measured tensions (low-pass Options::tension_filter_cutoff)
+//         delta_q_E = (N/r_w) delta_l_E, delta_l_E = (l_d + L_WA)(t - t_cal)/(E S), by default
+//         with t = t_d = W+ w_ff, the tensions the feedforward asks for (Options::pce_tensions).
+//         control.md names the measured tensions; fed back through a stiff position loop they
+//         form a unit-gain loop on the internal-tension modes (null(W)): a tension change
+//         changes q_d by exactly the elongation that reproduces it, so those modes integrate noise
+//         and drift (full ROMP stack, MP and MP+M1 along the test trajectory: a cable from 184 N
+//         to 49 N within 2 s, safety stop). kMeasured keeps that variant (low-pass
+//         Options::tension_filter_cutoff) for experiments.
 //   TC1   tau = tau_c + tau_da + tau_fc with tau_da = (r_w/N) t_d, t_d = TDA(w_ff), and
 //         q_d += delta_q_t = clamp(k_t (t_d - t), +-limit) (outer tension loop on the filtered
 //         measured tensions; k_t = control.tension_loop_gain, limit = control.tension_loop_limit)
@@ -84,6 +90,12 @@ struct PayloadState {
   bool valid = false;                  // estimator's validity flag (low dynamics, taut cables)
 };
 
+// The tensions PCE computes the cable elongation from.
+enum class PceTensions : std::uint8_t {
+  kFeedforward,  // t_d = W+ w_ff of the cycle (no feedback loop; works without force sensors)
+  kMeasured,     // low-pass measured tensions (control.md; marginal, see above)
+};
+
 struct ControlCycleOptions {
   // Overrides of the cell's control settings (experiments); unset = the cell's value.
   std::optional<Architecture> architecture;
@@ -93,6 +105,7 @@ struct ControlCycleOptions {
   std::optional<SmlGains> sml;
   std::optional<TdaSettings> tda;
   MassSource pce_mass_source = MassSource::kKnown;  // PCE on top of PC2+ (kKnown) or PC3 (kEstimate)
+  PceTensions pce_tensions = PceTensions::kFeedforward;  // tensions of the PCE elongation
   double tension_filter_cutoff = 10.0;  // [Hz] low-pass of the measured tensions (PCE, TC1); 0 = none
   // TC1/TC2: distribute within [t_min + m, t_max - m], m_i = F_c,i N / r_w (the Coulomb friction
   // of motor i at the cable). A motor at rest sticks while |tau - (r_w/N) t| <= F_c, so the cable

@@ -1,0 +1,162 @@
+// The seed's experiments (reference-results.md) as scenario tests of the whole cell: each run is
+// deploy/run's launcher in lockstep (every service a process, the sim waiting for each of them
+// every cycle) with the report JSON it writes; the assertions are the effects the seed measured,
+// with tolerances for a simulator that is not the prototype. The figures go into the test
+// summaries (tests/integration/results/Scenarios.*.json) and the README's table.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cdpr/integration/launcher_process.hpp"
+#include "cdpr/integration/test_environment.hpp"
+#include "cdpr/integration/test_summary.hpp"
+
+namespace cdpr::integration {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+struct CellRun {
+  nlohmann::json report;
+  fs::path run_dir;
+};
+
+// One whole-cell run in lockstep, headless; the report (asserts it completed).
+::testing::AssertionResult run_cell(const TestEnvironment& env, const std::string& name,
+                                    const std::vector<std::string>& arguments, CellRun& run) {
+  launch::ProcessGroup group(env.group_options());
+  run.run_dir = env.log_directory() / name;
+  const fs::path report_path = run.run_dir / "report.json";
+  std::vector<std::string> all{"--lockstep", "--headless", "--run-dir", run.run_dir.string(), "--report",
+                               report_path.string()};
+  all.insert(all.end(), arguments.begin(), arguments.end());
+  launch::ProcessSpec spec = launcher_process(env, all);
+  spec.name = "launcher";
+  group.start(spec);
+  const auto status = group.wait_exit("launcher", 600s);
+  if (!status) return ::testing::AssertionFailure() << name << ": the launcher did not finish within 600 s";
+  if (!fs::exists(report_path)) {
+    return ::testing::AssertionFailure() << name << ": no report\n" << group.stderr_tail("launcher", 30);
+  }
+  run.report = nlohmann::json::parse(read_text(report_path));
+  if (exit_code(status) != 0 || !run.report["completed"].get<bool>()) {
+    std::ostringstream events;
+    for (const auto& e : run.report["safety_events"]) events << "\n  " << e["text"].get<std::string>();
+    return ::testing::AssertionFailure() << name << ": not completed (exit " << exit_code(status) << ", "
+                                         << run.report["end_reason"].get<std::string>() << ")" << events.str();
+  }
+  return ::testing::AssertionSuccess();
+}
+
+double max_of(const nlohmann::json& values) {
+  double m = 0.0;
+  for (const auto& v : values) m = std::max(m, v.get<double>());
+  return m;
+}
+
+// PCE versus PC2+ (reference-results.md, position control): with the total mass known, the
+// platform sinks with the payload through the cable elasticity (seed: about 10 mm per 100 kg,
+// 15-20 mm spread over 366 / 488 / 615 kg); PCE's elongation compensation keeps the height within
+// about 4 mm. Height error = SimTruth z minus the setpoint z, mean over the second half of the
+// ROMP test trajectory (F_b).
+TEST(Scenarios, PceKeepsThePlatformHeightAcrossLoadsPc2PlusSinks) {
+  TestEnvironment env("romp");
+  TestSummary summary;
+  const std::vector<std::pair<std::string, double>> loads{{"MP", 366.0}, {"MPM1", 488.0}, {"MPM2", 615.0}};
+  std::map<std::string, std::vector<double>> height;  // architecture -> mean z error per load [m]
+  for (const char* architecture : {"PC2+", "PCE"}) {
+    for (const auto& [load, mass] : loads) {
+      CellRun run;
+      const std::string name = std::string(architecture) + "-" + load;
+      ASSERT_TRUE(run_cell(env, name,
+                           {"--program", "romp-test-trajectory", "--load", load, "--architecture", architecture,
+                            "--known-mass", std::to_string(mass)},
+                           run));
+      const double z = run.report["cartesian_error_m"]["mean"][2].get<double>();
+      height[architecture].push_back(z);
+      summary[name + "_height_error_mm"] = 1e3 * z;
+      summary[name + "_max_cartesian_error_mm"] = 1e3 * max_of(run.report["cartesian_error_m"]["max"]);
+      EXPECT_FALSE(run.report["tension_n"]["any_slack"].get<bool>()) << name;
+    }
+  }
+  const auto spread = [](const std::vector<double>& v) {
+    return *std::max_element(v.begin(), v.end()) - *std::min_element(v.begin(), v.end());
+  };
+  const double pc2p_spread = spread(height["PC2+"]);
+  const double pce_spread = spread(height["PCE"]);
+  const double sink_per_100kg = (height["PC2+"][0] - height["PC2+"][2]) / (615.0 - 366.0) * 100.0;
+  summary["pc2plus_spread_mm"] = 1e3 * pc2p_spread;
+  summary["pce_spread_mm"] = 1e3 * pce_spread;
+  summary["pc2plus_sink_mm_per_100kg"] = 1e3 * sink_per_100kg;
+  // PC2+: lower with every load, 5-15 mm per 100 kg (seed: about 10).
+  EXPECT_LT(height["PC2+"][1], height["PC2+"][0]);
+  EXPECT_LT(height["PC2+"][2], height["PC2+"][1]);
+  EXPECT_GT(sink_per_100kg, 0.005);
+  EXPECT_LT(sink_per_100kg, 0.015);
+  // PCE: within 5 mm across the loads, and clearly tighter than PC2+ (seed: 4 versus 15-20 mm).
+  EXPECT_LT(pce_spread, 0.005);
+  EXPECT_GT(pc2p_spread, 0.010);
+  EXPECT_GT(pc2p_spread, 3.0 * pce_spread);
+}
+
+// Joint errors of the PD family (reference-results.md): PC1-PD's static error grows with the load;
+// PC2 (platform mass only) removes part of it; PC3-PD (estimated mass) is the most accurate PD
+// variant. Largest motor error over the second half of the test trajectory [deg].
+TEST(Scenarios, JointErrorsOfThePdFamilyFollowTheSeed) {
+  TestEnvironment env("romp");
+  TestSummary summary;
+  std::map<std::string, double> max_deg;
+  for (const auto& [architecture, load] : std::vector<std::pair<std::string, std::string>>{
+           {"PC1", "MP"}, {"PC1", "MPM2"}, {"PC2", "MPM2"}, {"PC3", "MPM2"}}) {
+    CellRun run;
+    const std::string name = architecture + "-PD-" + load;
+    ASSERT_TRUE(run_cell(env, name,
+                         {"--program", "romp-test-trajectory", "--load", load, "--architecture", architecture,
+                          "--controller", "PD"},
+                         run));
+    max_deg[name] = max_of(run.report["joint_error_deg"]["max"]);
+    summary[name + "_joint_max_deg"] = max_deg[name];
+    summary[name + "_joint_rms_max_deg"] = max_of(run.report["joint_error_deg"]["rms"]);
+  }
+  EXPECT_GT(max_deg["PC1-PD-MPM2"], 1.2 * max_deg["PC1-PD-MP"]) << "PC1-PD: the static error grows with the load";
+  EXPECT_LT(max_deg["PC2-PD-MPM2"], max_deg["PC1-PD-MPM2"]) << "PC2's feedforward removes part of it";
+  EXPECT_LT(max_deg["PC3-PD-MPM2"], max_deg["PC2-PD-MPM2"]) << "PC3-PD is the most accurate PD variant";
+}
+
+// Pick and place with PC3 (issue: scenario tests): the ROMP program picks plate M2 with the
+// magnets, carries it and places it; cdpr-estimation follows the mass change, each part event
+// records the estimated mass, and PC3 keeps tracking with the plate on.
+TEST(Scenarios, PickAndPlaceOfM2WithPc3TracksTheMassChange) {
+  TestEnvironment env("romp");
+  TestSummary summary;
+  CellRun run;
+  ASSERT_TRUE(run_cell(env, "pick-place-PC3", {"--program", "romp-pick-place", "--architecture", "PC3"}, run));
+  const fs::path parts = run.run_dir / "parts.jsonl";
+  ASSERT_TRUE(fs::exists(parts));
+  std::vector<nlohmann::json> records;
+  std::istringstream lines(read_text(parts));
+  for (std::string line; std::getline(lines, line);) {
+    if (!line.empty()) records.push_back(nlohmann::json::parse(line));
+  }
+  summary["parts"] = records;
+  summary["max_cartesian_error_mm"] = 1e3 * max_of(run.report["cartesian_error_m"]["max"]);
+  ASSERT_GE(records.size(), 2u) << read_text(parts);
+  const auto picked = std::find_if(records.begin(), records.end(), [](const auto& r) { return r["event"] == "picked"; });
+  const auto placed = std::find_if(records.begin(), records.end(), [](const auto& r) { return r["event"] == "placed"; });
+  ASSERT_NE(picked, records.end());
+  ASSERT_NE(placed, records.end());
+  EXPECT_EQ((*picked)["plate_id"].get<std::string>(), "M2");
+  EXPECT_FALSE(run.report["tension_n"]["any_slack"].get<bool>());
+  EXPECT_LT(max_of(run.report["cartesian_error_m"]["max"]), 0.05) << "[m] PC3 keeps tracking with the plate";
+}
+
+}  // namespace
+}  // namespace cdpr::integration
