@@ -126,6 +126,8 @@ class Recorder {
   CableVector jet_tension_min = CableVector::Constant(1e300);   // [N]
   CableVector jet_tension_max = CableVector::Constant(-1e300);  // [N]
   std::uint64_t jet_tda_infeasible = 0;
+  double jet_lateral_sum = 0.0;   // [m] sum of |truth y - desired y| while the jet is on (F_b)
+  double jet_lateral_max = 0.0;   // [m]
   CableVector e_sum = CableVector::Zero();            // [rad] sum of signed e_q
   CableVector e_predicted_sum = CableVector::Zero();  // [rad] sum of the predicted static error
   CableVector residual_sq = CableVector::Zero();      // [rad^2] sum (e_q - predicted)^2
@@ -151,6 +153,11 @@ class Recorder {
       }
     }
     const Vec3 p(t.position[0], t.position[1], t.position[2]);
+    if (d.jet) {
+      const double lateral = std::abs(p.y() - d.pose.position.y());  // the jet pushes along y
+      jet_lateral_sum += lateral;
+      jet_lateral_max = std::max(jet_lateral_max, lateral);
+    }
     const double e = (p - d.pose.position).norm();
     cartesian_max = std::max(cartesian_max, e);
     cartesian_sq += e * e;
@@ -473,6 +480,62 @@ TEST(ClosedLoopRowc, Tc2SotdaKeepsTheTensionsInsideTheBoundsAlongTheTestLineWith
   EXPECT_GE(recorder.jet_tension_min.minCoeff(), cell.tension.min - band) << recorder.jet_tension_min.transpose();
   EXPECT_LE(recorder.jet_tension_max.maxCoeff(), cell.tension.max) << recorder.jet_tension_max.transpose();
   EXPECT_LE(recorder.tension_max.maxCoeff(), cell.tension.max) << recorder.tension_max.transpose();
+}
+
+// SOTDA versus the barycenter (reference-results.md, ROWC): under the jet's 30 N along y, the
+// stiffness-oriented selection (nu = 0.9) lowers the lateral displacement of the platform compared
+// to nu = 0 (the barycenter method), measured on SimTruth along the test line's cleaning stroke.
+// The core model predicts -1.6 % at this cell's t_max (README, "Seed effects"); the seed -5.5 %.
+struct JetRun {
+  double lateral_mean = 0.0;  // [m]
+  double lateral_max = 0.0;   // [m]
+  std::uint64_t samples = 0;
+  bool slack = false;
+};
+
+::testing::AssertionResult run_rowc_line(double nu, JetRun& out) {
+  const SetpointProgram program = plan_program({.program = "rowc-test-line", .cell = "rowc"});
+  TestEnvironment env("rowc");
+  launch::ProcessGroup group(env.group_options());
+  group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 500, .extra = {"--lockstep-follow", "setpoint"}}));
+  group.start(env.service("control", {"--architecture", "TC2", "--tda", "sotda", "--nu", std::to_string(nu)}));
+  const auto ready = group.wait_ready({"sim", "control"}, kReadyTimeout);
+  if (!ready) return ::testing::AssertionFailure() << ready.message;
+  DdsProbe probe(env);
+  Recorder recorder(probe);
+  SetpointPlayer player(probe, program, {.hold_cycles = 500});
+  player.start();
+  if (!recorder.record_while_playing(player, 300s)) return ::testing::AssertionFailure() << "the line did not finish";
+  if (!recorder.run_until(player, *player.motion_end_cycle(), 60s)) return ::testing::AssertionFailure() << "no end";
+  player.stop();
+  if (player.late_cycles() > 0) return ::testing::AssertionFailure() << player.late_cycles() << " late setpoints";
+  if (recorder.jet_samples == 0) return ::testing::AssertionFailure() << "no cycle with the jet on";
+  out.samples = recorder.jet_samples;
+  out.lateral_mean = recorder.jet_lateral_sum / static_cast<double>(recorder.jet_samples);
+  out.lateral_max = recorder.jet_lateral_max;
+  out.slack = any(recorder.slack);
+  return ::testing::AssertionSuccess();
+}
+
+TEST(ClosedLoopRowc, SotdaLowersTheLateralDisplacementUnderTheJetComparedToTheBarycenter) {
+  TestSummary summary;
+  JetRun bm, so;
+  ASSERT_TRUE(run_rowc_line(0.0, bm));
+  ASSERT_TRUE(run_rowc_line(0.9, so));
+  summary["bm_lateral_mean_mm"] = 1e3 * bm.lateral_mean;
+  summary["bm_lateral_max_mm"] = 1e3 * bm.lateral_max;
+  summary["sotda_lateral_mean_mm"] = 1e3 * so.lateral_mean;
+  summary["sotda_lateral_max_mm"] = 1e3 * so.lateral_max;
+  summary["peak_reduction_percent"] = 100.0 * (so.lateral_max - bm.lateral_max) / bm.lateral_max;
+  summary["mean_reduction_percent"] = 100.0 * (so.lateral_mean - bm.lateral_mean) / bm.lateral_mean;
+  summary["jet_samples"] = so.samples;
+  EXPECT_FALSE(bm.slack);
+  EXPECT_FALSE(so.slack);
+  // The controller knows the jet's reaction (feedforward) and its PD removes the steady deflection
+  // (mean |e_y| below 0.1 mm): the displacement that the cable stiffness decides is the peak at the
+  // jet's switching, before the loop reacts.
+  EXPECT_LT(so.lateral_max, bm.lateral_max) << "SOTDA nu = 0.9 against nu = 0 (barycenter), peak |e_y| under the jet";
+  EXPECT_LT(so.lateral_mean, 1e-3);
 }
 
 }  // namespace
