@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iomanip>
 #include <map>
@@ -127,16 +129,90 @@ void FaultScenario::start() {
   std::mt19937 rng(options_.seed);
   std::uniform_real_distribution<double> after(options_.fault_after_min, options_.fault_after_max);
   const auto cycles = static_cast<std::uint64_t>(after(rng) * cell_->control.rate);
-  const auto run = loop_->observe(options_.fault_when_y_below ? 1000000 : cycles, 300s, [this](const cdpr_DriveState&) {
-    topics_->poll();
-    return options_.fault_when_y_below && topics_->motion_state == cdpr_MOTION_STATE_RUNNING &&
-           loop_->last_truth().position[1] < *options_.fault_when_y_below;
+  const auto run = watch(options_.fault_when ? 1000000 : cycles, 300s, [this] {
+    return options_.fault_when && topics_->motion_state == cdpr_MOTION_STATE_RUNNING &&
+           options_.fault_when(loop_->last_truth());
   });
-  ASSERT_TRUE(run.reached) << "the cell stopped before the fault (cycle " << run.last_cycle
+  ASSERT_TRUE(run.reached) << "the cell stopped before the fault" << (options_.fault_when ? " condition (" : "")
+                           << options_.fault_when_text << (options_.fault_when ? ")" : "") << " (cycle "
+                           << run.last_cycle << "; motion state " << topics_->motion_state
                            << "; safety causes: " << topics_->current_causes << ")";
   ASSERT_EQ(topics_->safety_state, cdpr_SAFETY_NORMAL) << "safety stop before the fault: " << topics_->current_causes;
   ASSERT_EQ(topics_->motion_state, cdpr_MOTION_STATE_RUNNING) << "the program is not running at the fault time";
 }
+
+void FaultScenario::on_cycle(const cdpr_DriveState& state) {
+  topics_->poll();
+  if (teleop_streaming_ && (teleop_seq_ == 0 || state.cycle >= teleop_sent_cycle_ + 10)) {
+    // The HMI's rate: one TeleopCommand every 10 drive cycles (20 ms at 500 Hz).
+    cdpr_TeleopCommand command{};
+    std::snprintf(command.operator_id, sizeof command.operator_id, "%s", "fault-suite");
+    command.seq = ++teleop_seq_;
+    command.twist[1] = teleop_vy_;
+    command.dead_man = true;
+    (void)topics_->teleop.write(command);
+    teleop_sent_cycle_ = state.cycle;
+  }
+  const cdpr_SimTruth& truth = loop_->last_truth();
+  TraceSample sample;
+  sample.cycle = state.cycle;
+  sample.truth_cycle = truth.cycle;
+  for (int a = 0; a < 3; ++a) sample.position[static_cast<std::size_t>(a)] = truth.position[a];
+  for (int a = 0; a < 6; ++a) sample.twist[static_cast<std::size_t>(a)] = truth.twist[a];
+  bool brakes = true;
+  for (int i = 0; i < kCableCount; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    sample.tension[k] = truth.tension[i];
+    sample.torque[k] = state.torque_measured[i];
+    sample.qdot[k] = state.qdot[i];
+    brakes = brakes && state.brake_engaged[i];
+  }
+  sample.sto = state.sto;
+  sample.all_brakes = brakes;
+  sample.safety_state = topics_->safety_state;
+  sample.motion_state = topics_->motion_state;
+  trace_.push_back(sample);
+}
+
+LoopResult FaultScenario::watch(std::uint64_t cycles, std::chrono::nanoseconds timeout,
+                                const std::function<bool()>& until) {
+  return loop_->observe(cycles, timeout, [this, &until](const cdpr_DriveState& state) {
+    on_cycle(state);
+    return until && until();
+  });
+}
+
+void FaultScenario::write_trace() const {
+  std::ofstream out(env_.log_directory() / "trace.csv");
+  out << "cycle,truth_cycle,x,y,z,vx,vy,vz,wx,wy,wz";
+  for (int i = 1; i <= kCableCount; ++i) out << ",t" << i;
+  for (int i = 1; i <= kCableCount; ++i) out << ",tau" << i;
+  for (int i = 1; i <= kCableCount; ++i) out << ",qd" << i;
+  out << ",sto,brakes,safety,motion\n";
+  out << std::setprecision(9);
+  for (const TraceSample& s : trace_) {
+    out << s.cycle << "," << s.truth_cycle;
+    for (const double v : s.position) out << "," << v;
+    for (const double v : s.twist) out << "," << v;
+    for (const double v : s.tension) out << "," << v;
+    for (const double v : s.torque) out << "," << v;
+    for (const double v : s.qdot) out << "," << v;
+    out << "," << s.sto << "," << s.all_brakes << "," << s.safety_state << "," << s.motion_state << "\n";
+  }
+}
+
+std::string causes_text(const Reaction& reaction) {
+  std::string text;
+  for (const std::string& cause : reaction.cause_texts) {
+    if (!text.empty()) text += "; ";
+    text += cause;
+  }
+  if (text.empty()) text = "(none)";
+  if (!reaction.causes_now.empty()) text += " [now: " + reaction.causes_now + "]";
+  return text;
+}
+
+int FaultScenario::motion_state() const { return topics_ ? topics_->motion_state : -1; }
 
 int FaultScenario::service_pid(const std::string& name) const {
   return find_process("cdpr-" + name, env_.partition());
@@ -149,6 +225,7 @@ void FaultScenario::mark_fault() {
   topics_->texts.clear();
   topics_->stopped_cycle.reset();
   fault_cycle_ = loop_->last_state().cycle;
+  fault_trace_index_ = trace_.size();
   const cdpr_SimTruth& truth = loop_->last_truth();
   fault_position_ = Vec3(truth.position[0], truth.position[1], truth.position[2]);
   loop_->reset_truth_stats();
@@ -188,42 +265,31 @@ void FaultScenario::emergency_stop(int category) {
   ASSERT_EQ(topics_->safety_requests.write(*estop), dds::WriteResult::ok);
 }
 
-void FaultScenario::teleop_on_and_move(double vy) {
+void FaultScenario::start_teleop(double vy, double seconds) {
   (void)request(cdpr_MOTION_REQUEST_ABORT);
-  (void)loop_->observe(static_cast<std::uint64_t>(cell_->control.rate), 60s);  // abort: soft stop to rest
-  const std::uint64_t on = request(cdpr_MOTION_REQUEST_TELEOP_ON, "", "");
+  (void)watch(static_cast<std::uint64_t>(cell_->control.rate), 60s);  // abort: soft stop to rest
+  ASSERT_NE(topics_->motion_state, cdpr_MOTION_STATE_RUNNING) << "the program did not stop after ABORT";
+  // The dead-man is held (the stream runs) before the lease is requested: TELEOP_ON is accepted
+  // only with a TeleopCommand younger than 200 ms of drive time with the dead-man held.
+  teleop_vy_ = vy;
+  teleop_streaming_ = true;
+  (void)watch(30, 30s);
+  const std::uint64_t on = request(cdpr_MOTION_REQUEST_TELEOP_ON);
   ASSERT_NE(on, 0u);
   ASSERT_TRUE(topics_->last_accepted) << "teleop refused: " << topics_->last_reason;
-  // 1 s of the dead-man held with a +-y twist at the HMI rate (every 10 drive cycles).
-  cdpr_TeleopCommand command{};
-  std::snprintf(command.operator_id, sizeof command.operator_id, "%s", "fault-suite");
-  for (std::uint64_t i = 0; i < 50; ++i) {
-    command.seq = i + 1;
-    command.twist[1] = vy;
-    command.dead_man = true;
-    (void)topics_->teleop.write(command);
-    (void)loop_->observe(10, 30s);
-  }
-  topics_->poll();
-  EXPECT_EQ(topics_->motion_state, cdpr_MOTION_STATE_TELEOP);
-  // The e-stop comes while the dead-man is still held (the writer keeps sending in observe()).
-  emergency_stop(cdpr_STOP_CATEGORY_NONE);
-  for (std::uint64_t i = 0; i < 20; ++i) {
-    command.seq = 100 + i;
-    (void)topics_->teleop.write(command);
-    (void)loop_->observe(10, 30s);
-  }
+  (void)watch(static_cast<std::uint64_t>(seconds * cell_->control.rate), 60s);
+  ASSERT_EQ(topics_->motion_state, cdpr_MOTION_STATE_TELEOP)
+      << "teleop not active after " << seconds << " s (safety causes: " << topics_->current_causes << ")";
+  ASSERT_EQ(topics_->safety_state, cdpr_SAFETY_NORMAL) << "safety stop during teleop: " << topics_->current_causes;
 }
+
+void FaultScenario::stop_teleop() { teleop_streaming_ = false; }
 
 Reaction FaultScenario::observe(double seconds, int excluded_cable) {
   Reaction reaction;
   const auto total = static_cast<std::uint64_t>(seconds * cell_->control.rate);
   const std::size_t history_start = loop_->history().size();
-  const auto result = loop_->observe(total, 600s, [this](const cdpr_DriveState&) {
-    topics_->poll();
-    return false;
-  });
-  (void)result;
+  (void)watch(total, 600s);
   topics_->poll();
   const auto& history = loop_->history();
   for (std::size_t i = history_start; i < history.size(); ++i) {
@@ -246,6 +312,47 @@ Reaction FaultScenario::observe(double seconds, int excluded_cable) {
   reaction.tension_max = t_max;
   reaction.cause_codes = topics_->codes;
   reaction.cause_texts = topics_->texts;
+  reaction.causes_now = topics_->current_causes;
+  // From the trace: pre-fault tensions (0.5 s), the state at the fault, the end, the peak
+  // acceleration (finite difference of the true twist between successive SimTruth samples).
+  const double dt = 1.0 / cell_->control.rate;
+  const auto pre = static_cast<std::uint64_t>(0.5 * cell_->control.rate);
+  double pre_min = 1e300, pre_max = -1e300;
+  for (std::size_t i = 0; i < fault_trace_index_ && i < trace_.size(); ++i) {
+    const TraceSample& s = trace_[i];
+    if (s.cycle + pre < fault_cycle_ || s.cycle >= fault_cycle_) continue;
+    for (int c = 0; c < kCableCount; ++c) {
+      if (c == excluded_cable) continue;
+      pre_min = std::min(pre_min, s.tension[static_cast<std::size_t>(c)]);
+      pre_max = std::max(pre_max, s.tension[static_cast<std::size_t>(c)]);
+    }
+  }
+  if (pre_min <= pre_max) {
+    reaction.pre_fault_tension_min = pre_min;
+    reaction.pre_fault_tension_max = pre_max;
+  }
+  const auto speed = [](const TraceSample& s) { return Vec3(s.twist[0], s.twist[1], s.twist[2]).norm(); };
+  if (fault_trace_index_ > 0 && fault_trace_index_ <= trace_.size()) {
+    const TraceSample& at = trace_[fault_trace_index_ - 1];
+    reaction.fault_speed = speed(at);
+    reaction.fault_twist = at.twist;
+  }
+  if (!trace_.empty() && fault_trace_index_ < trace_.size()) {
+    const TraceSample& end = trace_.back();
+    reaction.end_speed = speed(end);
+    reaction.rest_distance = (Vec3(end.position[0], end.position[1], end.position[2]) - fault_position_).norm();
+    const TraceSample* previous = fault_trace_index_ > 0 ? &trace_[fault_trace_index_ - 1] : nullptr;
+    for (std::size_t i = fault_trace_index_; i < trace_.size(); ++i) {
+      const TraceSample& s = trace_[i];
+      if (previous != nullptr && s.truth_cycle > previous->truth_cycle) {
+        const double span = static_cast<double>(s.truth_cycle - previous->truth_cycle) * dt;
+        const Vec3 dv(s.twist[0] - previous->twist[0], s.twist[1] - previous->twist[1], s.twist[2] - previous->twist[2]);
+        reaction.peak_acceleration = std::max(reaction.peak_acceleration, dv.norm() / span);
+      }
+      if (previous == nullptr || s.truth_cycle > previous->truth_cycle) previous = &s;
+    }
+  }
+  if (options_.trace || std::getenv("CDPR_FAULT_TRACE") != nullptr) write_trace();
   for (const char* name : {"sim", "control", "trajectory", "estimation", "safety"}) {
     if (service_pid(name) < 0) reaction.services_down.emplace_back(name);
   }
@@ -280,15 +387,15 @@ void FaultScenario::recover(Reaction& reaction, const std::string& victim) {
   const std::uint64_t load = request(cdpr_MOTION_REQUEST_LOAD_PROGRAM, options_.program, options_.program_text);
   const std::uint64_t start = load != 0 ? request(cdpr_MOTION_REQUEST_START) : 0;
   if (start == 0 || !topics_->last_accepted) {
-    reaction.recovery_note = "start after reset refused: " + topics_->last_reason;
+    topics_->poll();
+    reaction.recovery_note = "start after reset refused: " + topics_->last_reason + " (safety causes now: " +
+                             topics_->current_causes + ")";
+    if (options_.trace || std::getenv("CDPR_FAULT_TRACE") != nullptr) write_trace();
     return;
   }
   const cdpr_SimTruth before = loop_->last_truth();
   loop_->reset_truth_stats();
-  (void)loop_->observe(static_cast<std::uint64_t>(3.0 * cell_->control.rate), 300s, [this](const cdpr_DriveState&) {
-    topics_->poll();
-    return false;
-  });
+  (void)watch(static_cast<std::uint64_t>(3.0 * cell_->control.rate), 300s);
   const Vec3 from(before.position[0], before.position[1], before.position[2]);
   const double moved = loop_->truth_stats().max_excursion(from);
   reaction.recovered = topics_->motion_state == cdpr_MOTION_STATE_RUNNING && moved > 0.002 &&
@@ -296,6 +403,7 @@ void FaultScenario::recover(Reaction& reaction, const std::string& victim) {
   std::ostringstream note;
   note << "restarted program moved " << std::fixed << std::setprecision(1) << moved * 1000.0 << " mm in 3 s";
   reaction.recovery_note = note.str();
+  if (options_.trace || std::getenv("CDPR_FAULT_TRACE") != nullptr) write_trace();  // with the recovery
 }
 
 bool FaultScenario::wait_safety(int state, std::chrono::seconds timeout) {
@@ -303,7 +411,7 @@ bool FaultScenario::wait_safety(int state, std::chrono::seconds timeout) {
   while (std::chrono::steady_clock::now() < deadline) {
     topics_->poll();
     if (topics_->have_safety && topics_->safety_state == state) return true;
-    (void)loop_->observe(5, 2s);
+    (void)watch(5, 2s);
   }
   return false;
 }
@@ -321,7 +429,7 @@ std::uint64_t FaultScenario::request(int kind, const std::string& name, const st
   while (std::chrono::steady_clock::now() < deadline) {
     topics_->poll();
     if (topics_->last_request_id == r->request_id) return r->request_id;
-    (void)loop_->observe(2, 1s);
+    (void)watch(2, 1s);
   }
   ADD_FAILURE() << "no MotionStatus answer to request " << r->request_id << " (kind " << kind << ")";
   return 0;
@@ -341,6 +449,10 @@ void FaultScenario::write_row(const std::string& name, const Reaction& reaction,
   row["travel_mm"] = reaction.travel * 1000.0;
   row["tension_min_n"] = reaction.tension_min;
   row["tension_max_n"] = reaction.tension_max;
+  row["pre_fault_tension_n"] = {reaction.pre_fault_tension_min, reaction.pre_fault_tension_max};
+  row["fault_speed_m_s"] = reaction.fault_speed;
+  row["rest_distance_mm"] = reaction.rest_distance * 1000.0;
+  row["peak_acceleration_m_s2"] = reaction.peak_acceleration;
   row["slack"] = reaction.slack;
   row["services_down"] = reaction.services_down;
   row["recovered"] = reaction.recovered;

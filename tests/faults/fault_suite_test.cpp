@@ -1,5 +1,5 @@
 // The fault-injection suite: every service but the sim killed (SIGKILL) and hung (SIGSTOP) during
-// the test trajectory, cable break, overwhelming external force (ROWC), plate drop, operator
+// the test trajectory, cable break (ROMP, ROWC), overwhelming external force (ROWC), plate drop, operator
 // e-stop in both stop categories and during teleoperation; the seed's stop comparison (immediate
 // versus 500 ms soft stop, ROMP MPNC at 0.4 m/s along -y). Each case asserts the cause reported,
 // the brakes, the travel and the tensions, that the other services keep running, and recovery.
@@ -12,6 +12,7 @@
 #include <iostream>
 
 #include "cdpr/integration/test_summary.hpp"
+#include "cdpr/test/test_cells.hpp"
 #include "fault_scenario.hpp"
 
 namespace cdpr::integration::faults {
@@ -22,9 +23,6 @@ ScenarioOptions scenario_options(const std::string& cell, unsigned seed, const s
   options.cell = cell;
   options.seed = seed;
   options.load = load;
-  // ROWC runs TC1 here: with the cell's TC2 the whole stack stops on cable-failure detections of
-  // the lower cables during the first move (the closed-loop TC2 issue of the README).
-  if (cell == "rowc") options.launcher_arguments = {"--architecture", "TC1"};
   return options;
 }
 
@@ -56,26 +54,28 @@ TEST_P(ServiceLoss, StopsSafelyAndRecovers) {
   scenario.recover(reaction, c.service);
   scenario.write_row(case_name(c), reaction);
   summary["case"] = case_name(c);
+  const std::string causes = causes_text(reaction);
 
   // The cell stops: a service-lost or deadline cause, STO + brakes, little travel, no slack.
   // A killed cdpr-safety cannot report its own loss: the drives' SafetyState watchdog stops them.
   if (std::string(c.service) != "safety") {
     EXPECT_TRUE(reaction.cause_codes.count(cdpr_SAFETY_CAUSE_SERVICE_LOST) > 0 ||
                 reaction.cause_codes.count(cdpr_SAFETY_CAUSE_DEADLINE_MISSED) > 0)
-        << case_name(c) << ": no service-lost / deadline cause";
+        << case_name(c) << ": no service-lost / deadline cause; causes: " << causes;
   }
   if (std::string(c.service) != "safety") {
-    EXPECT_TRUE(reaction.stop_cycles.has_value()) << "no STOPPED state";
+    EXPECT_TRUE(reaction.stop_cycles.has_value()) << "no STOPPED state; causes: " << causes;
   }
-  ASSERT_TRUE(reaction.brake_cycles.has_value()) << "the drives never braked";
+  ASSERT_TRUE(reaction.brake_cycles.has_value()) << "the drives never braked; causes: " << causes;
   if (std::string(c.service) == "control") {
     // Counted from the last cycle the test saw before the signal: the signal lands some cycles
     // later in lockstep (up to ~20 measured on the loaded machine).
     EXPECT_LE(*reaction.brake_cycles, 5u + 25u + 30u) << "[cycles] DriveCommand watchdog (5) + brake delay (25)";
   }
-  EXPECT_LT(reaction.travel, 0.15) << "[m] travel after the fault";
+  EXPECT_LT(reaction.travel, 0.15) << "[m] travel after the fault; causes: " << causes;
+  // ROWC: the lower cables go slack during the 30 ms brake delay after an STO (README): not asserted.
   if (std::string(c.cell) == "romp") {
-    EXPECT_FALSE(reaction.slack) << "slack cable on ROMP";
+    EXPECT_FALSE(reaction.slack) << "slack cable on ROMP; causes: " << causes;
   }
   for (const std::string& down : reaction.services_down) {
     EXPECT_EQ(down, c.service) << "another service went down after the fault";
@@ -83,7 +83,7 @@ TEST_P(ServiceLoss, StopsSafelyAndRecovers) {
   // Known issue (README): after cdpr-safety itself was restarted, cdpr-trajectory may still hold
   // the dead instance's STOPPED state when the program is started again; recorded, not asserted.
   if (std::string(c.service) != "safety") {
-    EXPECT_TRUE(reaction.recovered) << reaction.recovery_note;
+    EXPECT_TRUE(reaction.recovered) << reaction.recovery_note << "; causes: " << causes;
   }
 }
 
@@ -105,16 +105,39 @@ TEST(Faults, CableBreakOnRompIsACableFailure) {
   scenario.sim_fault(cdpr_SIM_FAULT_CABLE_BREAK, 0);
   const Reaction reaction = scenario.observe(4.0, 0);
   scenario.write_row("cable-break-romp", reaction);
+  const std::string causes = causes_text(reaction);
   EXPECT_TRUE(reaction.cause_codes.count(cdpr_SAFETY_CAUSE_CABLE_FAILURE) > 0 ||
               reaction.cause_codes.count(cdpr_SAFETY_CAUSE_TENSION_LOW) > 0)
-      << "no cable-failure cause";
-  ASSERT_TRUE(reaction.brake_cycles.has_value());
+      << "no cable-failure cause; causes: " << causes;
+  ASSERT_TRUE(reaction.brake_cycles.has_value()) << causes;
+  EXPECT_LT(reaction.travel, 0.5) << "[m] the platform must not fall; causes: " << causes;
+}
+
+// ROWC has no force sensors: cdpr-safety sees the break through the motor model (the unloaded
+// motor accelerates under an unchanged torque, motor_tension_estimator.hpp).
+TEST(Faults, CableBreakOnRowcIsACableFailure) {
+  TestSummary summary;
+  FaultScenario scenario(scenario_options("rowc", 14));
+  scenario.start();
+  if (HasFatalFailure()) return;
+  const int cable = 1;  // cable 2, a lower cable (where torque-derived tensions used to trip falsely)
+  scenario.sim_fault(cdpr_SIM_FAULT_CABLE_BREAK, cable);
+  const Reaction reaction = scenario.observe(4.0, cable);
+  scenario.write_row("cable-break-rowc", reaction);
+  const std::string causes = causes_text(reaction);
+  EXPECT_TRUE(reaction.cause_codes.count(cdpr_SAFETY_CAUSE_CABLE_FAILURE) > 0) << "no cable-failure cause: " << causes;
+  ASSERT_TRUE(reaction.brake_cycles.has_value()) << causes;
+  ASSERT_TRUE(reaction.stop_cycles.has_value()) << causes;
+  summary["stop_cycles"] = *reaction.stop_cycles;
+  summary["travel_mm"] = reaction.travel * 1000.0;
+  EXPECT_LE(*reaction.stop_cycles, 5u) << "cable failure: STO at once; causes: " << causes;
+  EXPECT_LE(*reaction.brake_cycles, *reaction.stop_cycles + 20u) << "brake delay 30 ms (15 cycles)";
+  // The braked platform swings on the 7 other cables (measured 0.28 m, still 0.15 m/s after 4 s).
   EXPECT_LT(reaction.travel, 0.5) << "[m] the platform must not fall";
 }
 
-// ROWC in the full stack stops by itself during the first move (cable-failure detections on the
-// lower cables, see the README's open points): its cases are disabled until that is fixed.
-INSTANTIATE_TEST_SUITE_P(DISABLED_Rowc, ServiceLoss,
+// ROWC in its own architecture (TC2-PD, SOTDA): tensions only from the motor torques.
+INSTANTIATE_TEST_SUITE_P(Rowc, ServiceLoss,
                          ::testing::Values(KillCase{"rowc", "control", SIGKILL, 7}, KillCase{"rowc", "safety", SIGSTOP, 8}),
                          [](const auto& info) {
                            std::string name = case_name(info.param);
@@ -122,17 +145,47 @@ INSTANTIATE_TEST_SUITE_P(DISABLED_Rowc, ServiceLoss,
                            return name;
                          });
 
+// Overwhelming lateral force on ROWC (cells.md, seed §5.4): along -y, growing at 50 N/s to 130 N,
+// about 1.4 times what the tension distribution balances within [10, 150] N (infeasible at about
+// 91 N). The cell stops (TDA infeasible: SS1 with the distribution active, then STO) and the brakes
+// must then hold the platform.
+// DISABLED: the drives cannot hold it. The soft stop cannot (the distribution is infeasible: the
+// drives hold their cables at the bounds and the platform is pushed away), and on STO the simulated
+// drives remove the torque at once while the brakes hold only 30 ms later: meanwhile the free
+// motors let the lower cables go slack and the braked platform, on 4 taut cables, is a mechanism
+// under the push: it is thrown. Measured in the full stack (lockstep), this case: TDA infeasible
+// 908 cycles after the push start (91 N), SS1; STO 215 cycles later (a cable-failure detection
+// while the platform is thrown), brakes 16 cycles after that; travel 0.88 m, peak 1.36 kN, still
+// 0.9 m/s at the end. The former case (+y, 400 N at 800 N/s): travel 0.89-0.93 m, peaks 2.4 kN
+// (no stop can hold 400 N: plant alone, braked at rest, 0.66 m). An SS1 deceleration monitoring
+// in cdpr-safety (STO once the platform speeds up during the soft stop) brought the STO 47 cycles
+// after the infeasibility but did not change the outcome (0.86 m), and turned the ROWC restart
+// transient after a reset into an STO: not kept. Plant alone (no services), the drives holding
+// 60 N, then the push growing to 130 N: torque off first (as now) 0.70 m; brakes first and the
+// torque off once they hold: 34 mm (max 360 N; 100 N: 14 mm). Needs a drive-side "brakes before
+// torque off" (services/sim, plant) or a much shorter brake delay; then this case should pass.
 TEST(Faults, DISABLED_OverwhelmingSideForceOnRowcStopsWithinBounds) {
   TestSummary summary;
-  FaultScenario scenario(scenario_options("rowc", 12));
+  ScenarioOptions options = scenario_options("rowc", 12);
+  options.trace = true;
+  FaultScenario scenario(options);
   scenario.start();
   if (HasFatalFailure()) return;
-  scenario.sim_fault(cdpr_SIM_FAULT_PUSH_WRENCH_RAMP, -1, {0.0, 400.0, 0.0, 0.0, 0.0, 0.0}, 2.0);
-  const Reaction reaction = scenario.observe(4.0);
+  const double force = 130.0;  // [N] plateau
+  scenario.sim_fault(cdpr_SIM_FAULT_PUSH_WRENCH_RAMP, -1, {0.0, -force, 0.0, 0.0, 0.0, 0.0}, 50.0 / force);
+  const Reaction reaction = scenario.observe(5.0);
   scenario.write_row("push-force-rowc", reaction);
-  EXPECT_FALSE(reaction.cause_codes.empty()) << "the push was not detected";
-  ASSERT_TRUE(reaction.brake_cycles.has_value());
-  EXPECT_LT(reaction.travel, 0.2);
+  summary["travel_mm"] = reaction.travel * 1000.0;
+  summary["rest_distance_mm"] = reaction.rest_distance * 1000.0;
+  summary["end_speed_m_s"] = reaction.end_speed;
+  summary["tension_n"] = {reaction.tension_min, reaction.tension_max};
+  const std::string causes = causes_text(reaction);
+  EXPECT_TRUE(reaction.cause_codes.count(cdpr_SAFETY_CAUSE_TDA_INFEASIBLE) > 0) << "causes: " << causes;
+  ASSERT_TRUE(reaction.brake_cycles.has_value()) << "the drives never braked; causes: " << causes;
+  // Braked with the pre-tension kept, the cell holds 130 N within a few cm (plant: 34 mm, 360 N).
+  EXPECT_LT(reaction.travel, 0.10) << "[m] travel; causes: " << causes;
+  EXPECT_LT(reaction.end_speed, 0.01) << "[m/s] the platform is not held; causes: " << causes;
+  EXPECT_LT(reaction.tension_max, 600.0) << "[N] tension peak; causes: " << causes;
 }
 
 TEST(Faults, PlateDropOnRompIsDetected) {
@@ -143,8 +196,9 @@ TEST(Faults, PlateDropOnRompIsDetected) {
   scenario.sim_fault(cdpr_SIM_FAULT_PLATE_DROP, -1);
   const Reaction reaction = scenario.observe(4.0);
   scenario.write_row("plate-drop-romp", reaction);
-  EXPECT_FALSE(reaction.slack);
-  EXPECT_LT(reaction.travel, 0.15);
+  const std::string causes = causes_text(reaction);
+  EXPECT_FALSE(reaction.slack) << "causes: " << causes;
+  EXPECT_LT(reaction.travel, 0.15) << "[m]; causes: " << causes;
 }
 
 struct EstopCase {
@@ -164,18 +218,19 @@ TEST_P(EmergencyStop, StopsInItsCategoryAndResets) {
   Reaction reaction = scenario.observe(3.0);
   scenario.recover(reaction, "");
   scenario.write_row(c.name, reaction);
-  EXPECT_TRUE(reaction.cause_codes.count(cdpr_SAFETY_CAUSE_EMERGENCY_STOP) > 0);
-  ASSERT_TRUE(reaction.brake_cycles.has_value());
-  ASSERT_TRUE(reaction.stop_cycles.has_value());
+  const std::string causes = causes_text(reaction);
+  EXPECT_TRUE(reaction.cause_codes.count(cdpr_SAFETY_CAUSE_EMERGENCY_STOP) > 0) << "causes: " << causes;
+  ASSERT_TRUE(reaction.brake_cycles.has_value()) << "causes: " << causes;
+  ASSERT_TRUE(reaction.stop_cycles.has_value()) << "causes: " << causes;
   const std::uint64_t window = static_cast<std::uint64_t>(scenario.cell().stop.window * scenario.cell().control.rate);
   if (c.category == cdpr_STOP_CATEGORY_STO) {
-    EXPECT_LE(*reaction.stop_cycles, 5u) << "STO: STOPPED at once";
+    EXPECT_LE(*reaction.stop_cycles, 5u) << "STO: STOPPED at once; causes: " << causes;
   } else {
-    EXPECT_GE(*reaction.stop_cycles, window / 2) << "SS1: decelerates first";
-    EXPECT_LE(*reaction.stop_cycles, window + 50u) << "SS1: window + 100 ms";
+    EXPECT_GE(*reaction.stop_cycles, window / 2) << "SS1: decelerates first; causes: " << causes;
+    EXPECT_LE(*reaction.stop_cycles, window + 50u) << "SS1: window + 100 ms; causes: " << causes;
   }
-  EXPECT_FALSE(reaction.slack);
-  EXPECT_TRUE(reaction.recovered) << reaction.recovery_note;
+  EXPECT_FALSE(reaction.slack) << "causes: " << causes;
+  EXPECT_TRUE(reaction.recovered) << reaction.recovery_note << "; causes: " << causes;
 }
 
 INSTANTIATE_TEST_SUITE_P(Faults, EmergencyStop,
@@ -187,28 +242,49 @@ INSTANTIATE_TEST_SUITE_P(Faults, EmergencyStop,
                            return name;
                          });
 
-// Disabled: the teleop lease needs a TeleopCommand with the dead-man before TELEOP_ON (the harness
-// sends it after); to be reordered.
-TEST(Faults, DISABLED_EmergencyStopDuringTeleoperation) {
+// E-stop during teleoperation (ROMP): the HMI's TeleopCommand stream with the dead-man held
+// comes first (the lease needs it), then TELEOP_ON and 1 s of motion along +y at half deflection
+// (0.125 m/s); the operator e-stop (the cell's operator stop, SS1 on ROMP) comes while the
+// dead-man is still held and the stream goes on: the stop must win over the joystick.
+TEST(Faults, EmergencyStopDuringTeleoperation) {
   TestSummary summary;
-  FaultScenario scenario(scenario_options("romp", 22));
+  ScenarioOptions options = scenario_options("romp", 22);
+  options.trace = true;
+  FaultScenario scenario(options);
   scenario.start();
   if (HasFatalFailure()) return;
-  scenario.teleop_on_and_move(0.5);
+  scenario.start_teleop(0.5, 1.0);
+  if (HasFatalFailure()) return;
+  scenario.emergency_stop(cdpr_STOP_CATEGORY_NONE);
   const Reaction reaction = scenario.observe(3.0);
+  scenario.stop_teleop();
   scenario.write_row("estop-teleop-romp", reaction);
-  EXPECT_TRUE(reaction.cause_codes.count(cdpr_SAFETY_CAUSE_EMERGENCY_STOP) > 0);
-  ASSERT_TRUE(reaction.brake_cycles.has_value());
-  EXPECT_FALSE(reaction.slack);
+  summary["fault_speed_m_s"] = reaction.fault_speed;
+  summary["travel_mm"] = reaction.travel * 1000.0;
+  summary["rest_distance_mm"] = reaction.rest_distance * 1000.0;
+  summary["end_speed_m_s"] = reaction.end_speed;
+  summary["tension_n"] = {reaction.tension_min, reaction.tension_max};
+  const std::string causes = causes_text(reaction);
+  EXPECT_TRUE(reaction.cause_codes.count(cdpr_SAFETY_CAUSE_EMERGENCY_STOP) > 0) << "causes: " << causes;
+  EXPECT_GT(reaction.fault_speed, 0.08) << "[m/s] the platform was not moving under teleop at the e-stop";
+  ASSERT_TRUE(reaction.brake_cycles.has_value()) << "the drives never braked; causes: " << causes;
+  ASSERT_TRUE(reaction.stop_cycles.has_value()) << "no STOPPED state; causes: " << causes;
+  // SS1 on ROMP: the fixed-window constant-jerk ramp travels v0 T / 2 (0.125 m/s: about 31 mm).
+  const double window = scenario.cell().stop.window;
+  EXPECT_NEAR(reaction.rest_distance, reaction.fault_speed * window / 2.0, 0.010) << "[m] SS1 travel v0 T / 2";
+  EXPECT_LT(reaction.travel, 0.06) << "[m] travel after the e-stop; causes: " << causes;
+  EXPECT_GE(*reaction.stop_cycles, static_cast<std::uint64_t>(window * scenario.cell().control.rate / 2))
+      << "SS1: decelerates first";
+  EXPECT_LT(reaction.end_speed, 0.005) << "[m/s] the platform moves on with the dead-man held after the stop";
+  EXPECT_FALSE(reaction.slack) << "causes: " << causes;
+  EXPECT_NE(scenario.motion_state(), cdpr_MOTION_STATE_TELEOP) << "the teleop lease survived the e-stop";
 }
 
-
 // The seed's stop comparison: ROMP with MPNC at 0.4 m/s along -y, stopped at the centre (y = 0)
-// by an immediate stop (STO + brakes) and by the 500 ms soft stop (SS1). The seed: soft stop about
-// 100 mm (v0 T / 2) with a small tension change; immediate stop a few mm with larger peaks.
+// by an immediate stop (STO + brakes) and by the 500 ms soft stop (SS1). The stop is triggered
+// on the -y pass only: y < 0 and v_y < -0.3 m/s (SimTruth), not on the approach from home.
 struct StopRun {
   Reaction reaction;
-  double pre_min{0}, pre_max{0};
 };
 
 StopRun stop_at_centre(int category, unsigned seed) {
@@ -216,7 +292,9 @@ StopRun stop_at_centre(int category, unsigned seed) {
   ScenarioOptions options = scenario_options("romp", seed, "MPNC");
   options.program = "stop-comparison.ngc";
   options.program_text = "G21 G90 G61\nG1 X0 Y1200 Z1500 F15000\nG4 P1\nG1 Y-1200 F24000\nM2\n";
-  options.fault_when_y_below = 0.0;
+  options.fault_when = [](const cdpr_SimTruth& truth) { return truth.position[1] < 0.0 && truth.twist[1] < -0.3; };
+  options.fault_when_text = "y < 0 and v_y < -0.3 m/s";
+  options.trace = true;
   FaultScenario scenario(options);
   scenario.start();
   if (::testing::Test::HasFatalFailure()) return run;
@@ -227,26 +305,62 @@ StopRun stop_at_centre(int category, unsigned seed) {
   return run;
 }
 
-// Disabled: the stop trigger (y < 0) fires during the approach from home (y = 0) instead of on the
-// 0.4 m/s pass; it needs the speed condition as well.
-TEST(Faults, DISABLED_StopComparisonImmediateVersusSoft) {
+TEST(Faults, StopComparisonImmediateVersusSoft) {
   TestSummary summary;
   const StopRun immediate = stop_at_centre(cdpr_STOP_CATEGORY_STO, 31);
   if (HasFatalFailure()) return;
   const StopRun soft = stop_at_centre(cdpr_STOP_CATEGORY_SS1, 32);
   if (HasFatalFailure()) return;
-  summary["immediate_travel_mm"] = immediate.reaction.travel * 1000.0;
-  summary["soft_travel_mm"] = soft.reaction.travel * 1000.0;
-  summary["immediate_tension_n"] = {immediate.reaction.tension_min, immediate.reaction.tension_max};
-  summary["soft_tension_n"] = {soft.reaction.tension_min, soft.reaction.tension_max};
-  // Soft: v0 T / 2 = 0.4 m/s * 0.5 s / 2 = 100 mm along the path.
-  EXPECT_NEAR(soft.reaction.travel, 0.100, 0.03) << "[m] soft-stop travel";
-  EXPECT_LT(immediate.reaction.travel, 0.5 * soft.reaction.travel) << "[m] the immediate stop is shorter";
-  const double soft_spread = soft.reaction.tension_max - soft.reaction.tension_min;
-  const double immediate_spread = immediate.reaction.tension_max - immediate.reaction.tension_min;
-  EXPECT_GT(immediate_spread, soft_spread) << "[N] the immediate stop shakes the cables more";
-  EXPECT_FALSE(immediate.reaction.slack);
-  EXPECT_FALSE(soft.reaction.slack);
+  const Reaction& i = immediate.reaction;
+  const Reaction& s = soft.reaction;
+  for (const auto& [name, r] : {std::pair<const char*, const Reaction*>{"immediate", &i}, {"soft", &s}}) {
+    nlohmann::json row;
+    row["fault_speed_m_s"] = r->fault_speed;
+    row["fault_vy_m_s"] = r->fault_twist[1];
+    row["travel_mm"] = r->travel * 1000.0;
+    row["rest_distance_mm"] = r->rest_distance * 1000.0;
+    row["peak_acceleration_m_s2"] = r->peak_acceleration;
+    row["tension_n"] = {r->tension_min, r->tension_max};
+    row["pre_fault_tension_n"] = {r->pre_fault_tension_min, r->pre_fault_tension_max};
+    row["brake_cycles"] = r->brake_cycles ? nlohmann::json(*r->brake_cycles) : nlohmann::json(nullptr);
+    row["stop_cycles"] = r->stop_cycles ? nlohmann::json(*r->stop_cycles) : nlohmann::json(nullptr);
+    row["end_speed_m_s"] = r->end_speed;
+    std::cout << name << " stop: " << row.dump() << std::endl;
+    summary[name] = row;
+  }
+  const CellModel& cell = test::cell("romp");
+  const double v0 = 0.4;                     // [m/s] the programmed pass (F24000)
+  const double window = cell.stop.window;    // [s] SS1 fixed window (0.5 s)
+  const double brake_delay = cell.stop.brake_delay;  // [s] STO -> brakes hold (0.05 s)
+  const std::string causes = "immediate: " + causes_text(i) + " | soft: " + causes_text(s);
+  // Both stops start on the pass at full speed.
+  EXPECT_NEAR(i.fault_speed, v0, 0.03) << "[m/s] immediate stop not at speed";
+  EXPECT_NEAR(s.fault_speed, v0, 0.03) << "[m/s] soft stop not at speed";
+  ASSERT_TRUE(i.brake_cycles.has_value()) << causes;
+  ASSERT_TRUE(s.brake_cycles.has_value()) << causes;
+  EXPECT_LT(i.end_speed, 0.005) << "[m/s] not at rest after the immediate stop";
+  EXPECT_LT(s.end_speed, 0.005) << "[m/s] not at rest after the soft stop";
+  // Soft: the constant-jerk ramp within the window travels v0 T / 2 (100 mm; seed 88 mm) with a
+  // peak deceleration of about 2 v0 / T (1.6 m/s^2), then the brakes hold the platform at rest.
+  EXPECT_NEAR(s.rest_distance, s.fault_speed * window / 2.0, 0.015) << "[m] soft-stop travel";
+  EXPECT_LT(s.peak_acceleration, 1.5 * 2.0 * v0 / window) << "[m/s^2] soft-stop deceleration";
+  // Immediate: the torque is off at once and the platform runs on for the brake delay (free
+  // motors), v0 t_b = 20 mm, and stops in the cables' elasticity: far shorter, much harder.
+  EXPECT_LT(i.rest_distance, v0 * brake_delay + 0.015) << "[m] immediate-stop travel";
+  EXPECT_LT(i.rest_distance, 0.5 * s.rest_distance) << "[m] the immediate stop is shorter";
+  EXPECT_GT(i.peak_acceleration, 3.0 * s.peak_acceleration) << "[m/s^2] the immediate stop is harder";
+  // Tensions: the soft stop stays within 15 % of the pre-stop range (seed: at most +15 %); the
+  // immediate stop shakes the cables more (seed: peaks +66 %); both within the cell's bounds, no slack.
+  EXPECT_LT(s.tension_max, 1.15 * s.pre_fault_tension_max) << "[N] soft-stop tension peak";
+  EXPECT_GT(s.tension_min, 0.85 * s.pre_fault_tension_min) << "[N] soft-stop tension dip";
+  EXPECT_GT(i.tension_max - i.pre_fault_tension_max, 2.0 * (s.tension_max - s.pre_fault_tension_max))
+      << "[N] the immediate stop's tension peak above the pre-stop maximum";
+  EXPECT_GT(i.tension_max - i.tension_min, s.tension_max - s.tension_min) << "[N] tension spread";
+  for (const Reaction* r : {&i, &s}) {
+    EXPECT_GE(r->tension_min, cell.tension.min) << "[N] below t_min; " << causes;
+    EXPECT_LE(r->tension_max, cell.tension.max) << "[N] above t_max; " << causes;
+    EXPECT_FALSE(r->slack) << causes;
+  }
 }
 
 }  // namespace

@@ -11,15 +11,16 @@
 #include <cstdio>
 #include <cstring>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
-#include "cdpr/model/winch_kinematics.hpp"
 #include "cdpr/runtime/config/cell_loader.hpp"
 #include "cdpr/runtime/dds/owned_sample.hpp"
 #include "cdpr/runtime/dds/waitset.hpp"
 #include "cdpr/runtime/service/monotonic_clock.hpp"
 #include "cdpr/runtime/service/service_host.hpp"
+#include "cdpr/safety/motor_tension_estimator.hpp"
 #include "cdpr/safety/safety_state_machine.hpp"
 
 namespace cdpr::safety_service {
@@ -169,6 +170,10 @@ struct SafetyService::Impl {
   int run();
 
   void take_services();
+  // input.services from status_services, corroborated by the services' per-cycle outputs.
+  void corroborate_services();
+  [[nodiscard]] static std::optional<SafetyTopic> output_topic(std::size_t service);
+  [[nodiscard]] bool output_on_time(std::size_t service) const;
   void on_drive_state(const cdpr_DriveState& s, std::int64_t wall_ns);
   void take_side_topics(const cdpr_DriveState& s);
   void handle_requests();
@@ -186,6 +191,8 @@ struct SafetyService::Impl {
   CellModel cell;
   SafetyOptions machine_opts;
   SafetyStateMachine machine;
+  MotorTensionEstimator torque_tensions;     // cells without force sensors
+  CableVector torque_tension = CableVector::Zero();  // [N] its last estimate
   // Liveliness changes of ServiceStatus writers, from the listener thread.
   struct LivenessEvent {
     std::uint64_t publication = 0;
@@ -223,6 +230,8 @@ struct SafetyService::Impl {
   std::array<std::uint32_t, kCableCount> last_raw_bits{};
   std::array<std::uint64_t, kSafetyServiceCount> service_instance{};  // ServiceStatus instance handle
   std::array<bool, kSafetyServiceCount> service_known{};
+  std::array<ServiceInput, kSafetyServiceCount> status_services{};  // from ServiceStatus / liveliness alone
+  std::array<bool, kSafetyServiceCount> service_vouched{};  // liveliness lapsed, output on time
   std::array<std::uint64_t, kSafetyServiceCount> service_writer{};    // publication handle
   std::array<std::int64_t, kSafetyServiceCount> service_status_wall_ns{};  // last ServiceStatus [ns]
   std::optional<EmergencyStopRequest> pending_estop;  // received before the first DriveState
@@ -266,6 +275,7 @@ SafetyService::Impl::Impl(SafetyServiceOptions opts)
       cell(runtime::load_cell(options.service.cell_file)),
       machine_opts(machine_options(options, cell)),
       machine(cell, machine_opts),
+      torque_tensions(cell),
       host(runtime::ServiceHostSettings{.name = "safety", .options = options.service, .cell_name = cell.name,
                                         .rate_hz = cell.control.rate}),
       state_reader(host.make_reader<cdpr_DriveState>()),
@@ -353,7 +363,7 @@ void SafetyService::Impl::take_services() {
       }
       if (index < 0) continue;
       const auto i = static_cast<std::size_t>(index);
-      ServiceInput& s = input.services[i];
+      ServiceInput& s = status_services[i];
       const bool was_alive = s.alive;
       const bool was_fault = s.fault;
       s.alive = status_infos[k].instance_state == dds::InstanceState::alive && st.state != cdpr_LIFECYCLE_STOPPING &&
@@ -382,8 +392,8 @@ void SafetyService::Impl::take_services() {
   for (std::size_t e = 0; e < count; ++e) {
     if (!events[e].lost) continue;
     for (std::size_t i = 0; i < kSafetyServiceCount; ++i) {
-      if (service_known[i] && service_writer[i] == events[e].publication && input.services[i].alive) {
-        input.services[i].alive = false;
+      if (service_known[i] && service_writer[i] == events[e].publication && status_services[i].alive) {
+        status_services[i].alive = false;
         if (supervised[i]) spdlog::error("safety: service {}: liveliness of its ServiceStatus writer lost", kServiceWords[i]);
       }
     }
@@ -391,13 +401,68 @@ void SafetyService::Impl::take_services() {
   // A live writer that stopped publishing its status (published every 100 ms) is lost too.
   const std::int64_t now = runtime::monotonic_now_ns();
   for (std::size_t i = 0; i < kSafetyServiceCount; ++i) {
-    if (input.services[i].alive && now - service_status_wall_ns[i] > kServiceStatusSilentNs) {
-      input.services[i].alive = false;
+    if (status_services[i].alive && now - service_status_wall_ns[i] > kServiceStatusSilentNs) {
+      status_services[i].alive = false;
       if (supervised[i]) {
         spdlog::error("safety: service {}: no ServiceStatus for {} ms", kServiceWords[i],
                       (now - service_status_wall_ns[i]) / 1'000'000);
       }
     }
+  }
+  corroborate_services();
+}
+
+std::optional<SafetyTopic> SafetyService::Impl::output_topic(std::size_t service) {
+  switch (static_cast<Supervised>(service)) {
+    case Supervised::kDrives: return SafetyTopic::kDriveState;
+    case Supervised::kControl: return SafetyTopic::kDriveCommand;
+    case Supervised::kTrajectory: return SafetyTopic::kPlatformSetpoint;
+    case Supervised::kEstimation: return SafetyTopic::kPayloadEstimate;
+    case Supervised::kGateway: return std::nullopt;
+  }
+  return std::nullopt;
+}
+
+bool SafetyService::Impl::output_on_time(std::size_t service) const {
+  const std::optional<SafetyTopic> topic = output_topic(service);
+  if (!topic || !have_drive_state || !service_known[service]) return false;
+  if (*topic == SafetyTopic::kDriveState) {
+    // The clock itself: on time until it is lost (--drive-state-timeout-ms).
+    const std::int64_t lost_after_ns = std::int64_t{options.drive_state_timeout_ms} * 1'000'000;
+    return !drive_state_lost_reported && runtime::monotonic_now_ns() - last_drive_wall_ns < lost_after_ns;
+  }
+  // Age on the drive clock with the topics' wall tolerance (take_side_topics): at most one cycle,
+  // i.e. the output of the previous cycle is there (lockstep: the sim waits for it; real time: it
+  // arrived within the wall tolerance). A killed service's output is older when its lease expires
+  // (lockstep: the sim steps on after its timeouts), so its loss is not delayed.
+  const auto k = static_cast<std::size_t>(*topic);
+  if (drive_seen_ns[k] == kNeverSeen) return false;
+  return input.stamp_ns - input.topics[k].last_seen_ns <= static_cast<std::int64_t>(last_state.period_ns);
+}
+
+void SafetyService::Impl::corroborate_services() {
+  // The one-clock rule for liveliness: a ServiceStatus liveliness loss (lease 250 ms of wall time)
+  // with the service's per-cycle output still on time on the drive clock is a starved DDS thread on
+  // a loaded machine, not a lost service (measured at load 15-19 on 2 cores: every service "lost"
+  // at once, back within 3-90 ms). A killed or hung service has stopped its output by the time its
+  // lease expires: its loss stands (output older than one cycle; the drives: DriveState lost);
+  // without a per-cycle output (gateway) liveliness alone decides.
+  for (std::size_t i = 0; i < kSafetyServiceCount; ++i) {
+    ServiceInput next = status_services[i];
+    const bool vouched = !next.alive && output_on_time(i);
+    if (vouched) next.alive = true;
+    if (vouched != service_vouched[i] && supervised[i]) {
+      if (vouched) {
+        const std::optional<SafetyTopic> topic = output_topic(i);
+        spdlog::warn("safety: service {}: ServiceStatus liveliness lapsed but its {} is on time at cycle {}: not lost",
+                     kServiceWords[i], to_string(*topic), last_state.cycle);
+      } else if (!next.alive) {
+        spdlog::error("safety: service {}: liveliness lapsed and its output stopped at cycle {}: lost", kServiceWords[i],
+                      last_state.cycle);
+      }
+    }
+    service_vouched[i] = vouched;
+    input.services[i] = next;
   }
 }
 
@@ -421,12 +486,16 @@ void SafetyService::Impl::take_side_topics(const cdpr_DriveState& s) {
       input.tensions = t;
     }
   } else {
+    // No force sensors: the motor model solved for the tension (friction and inertia removed,
+    // motor_tension_estimator.hpp), updated with every DriveState, used while the drives hold.
     bool powered = !s.sto;
     for (int i = 0; i < kCableCount; ++i) powered = powered && s.enabled[i] && !s.brake_engaged[i];
-    if (powered) {
+    const MotorTensionStatus status = torque_tensions.update(s.stamp_ns, Eigen::Map<const CableVector>(s.torque_measured),
+                                                             Eigen::Map<const CableVector>(s.qdot), torque_tension);
+    if (powered && status == MotorTensionStatus::kOk) {
       TensionInput t;
       t.from_sensors = false;
-      t.t = tensions_from_torques(cell, Eigen::Map<const CableVector>(s.torque_measured));
+      t.t = torque_tension;
       t.status.fill(TensionStatus::kOk);
       input.tensions = t;
     }
@@ -648,6 +717,7 @@ void SafetyService::Impl::handle_requests() {
 }
 
 void SafetyService::Impl::evaluate(bool drive_state_lost) {
+  corroborate_services();
   input.topics[static_cast<std::size_t>(SafetyTopic::kDriveState)].deadline_missed = drive_state_lost;
   if (machine.update(input, output) != SafetyUpdateStatus::kOk) {
     force_publish = true;  // FAULT (logged in after_update)

@@ -5,7 +5,9 @@
 
 #include <random>
 
+#include "cdpr/safety/motor_tension_estimator.hpp"
 #include "cdpr/test/test_cells.hpp"
+#include "motor_simulation.hpp"
 
 namespace cdpr {
 namespace {
@@ -151,6 +153,87 @@ TEST(CableFailureDetector, UnusableSamplesAreSkipped) {
   d.usable[3] = true;
   t(3) = 0.5;
   EXPECT_TRUE(d.feed(t).failed[3]);  // 70.6 N -> 0.5 N
+}
+
+// ROWC has no force sensors: the detector sees tensions from the drives. A finely integrated motor
+// whose cable tension is known feeds both the motor-model estimate (motor_tension_estimator.hpp,
+// what cdpr-safety uses) and the plain tau N / r_w. The incident measured in the fault suite (a
+// torque step when the water jet is switched off at a soft stop, the cable keeping its tension)
+// tripped the detector on tau N / r_w; with the motor model it does not, and a real break is seen.
+struct TorqueFed {
+  static constexpr int kCable = 3;  // ROWC cable 4
+  explicit TorqueFed(double qdot0)
+      : cell(test::cell("rowc")), motor(cell, kCable, qdot0), estimator(cell), model(cell), raw(cell) {}
+  // One period: torque tau [N·m], true tension t [N]; feeds both detectors.
+  void step(double tau, double t) {
+    motor.step(tau, t);
+    CableVector torque = CableVector::Zero();
+    CableVector qdot = CableVector::Zero();
+    torque(kCable) = motor.tau;
+    qdot(kCable) = motor.qdot;
+    CableVector estimate = CableVector::Constant(30.0);
+    const bool ok = estimator.update(motor.stamp_ns, torque, qdot, estimate) == MotorTensionStatus::kOk;
+    CableVector plain = CableVector::Constant(30.0);
+    plain(kCable) = motor.tau / motor.drive.length_per_radian();
+    for (int i = 0; i < kCableCount; ++i) {
+      if (i != kCable) {
+        estimate(i) = 30.0;
+      }
+    }
+    model.usable.fill(ok);
+    model_result = model.feed(estimate);
+    raw_result = raw.feed(plain);
+    last_estimate = estimate(kCable);
+    model_failed = model_failed || model_result.failed[kCable];
+    raw_failed = raw_failed || raw_result.failed[kCable];
+  }
+  const CellModel& cell;
+  test::MotorSimulation motor;
+  MotorTensionEstimator estimator;
+  Detector model;
+  Detector raw;
+  CableFailureResult model_result;
+  CableFailureResult raw_result;
+  double last_estimate = 0.0;
+  bool model_failed = false;
+  bool raw_failed = false;
+};
+
+TEST(CableFailureDetector, TorqueStepOnMotorModelTensionsIsNoFailure) {
+  TorqueFed f(-1.0);  // paying out at 4 mm/s of cable
+  const double t = 36.0;
+  for (int k = 0; k < 20; ++k) {
+    f.step(f.motor.steady_torque(t), t);
+  }
+  ASSERT_FALSE(f.model_failed);
+  ASSERT_FALSE(f.raw_failed);
+  const double rho = f.motor.drive.length_per_radian();
+  for (int k = 0; k < 5; ++k) {  // 10 ms of -26 N commanded, the cable keeps 36 N
+    f.step(f.motor.steady_torque(t) - rho * 26.0, t);
+  }
+  for (int k = 0; k < 20; ++k) {
+    f.step(f.motor.steady_torque(t), t);
+  }
+  EXPECT_FALSE(f.model_failed) << "false cable failure on the motor-model tensions";
+  EXPECT_TRUE(f.raw_failed) << "tau N / r_w: the step reads as a sudden loss (the former false detection)";
+  EXPECT_NEAR(f.last_estimate, t, 0.5);
+}
+
+TEST(CableFailureDetector, BreakOnMotorModelTensionsIsDetectedAtOnce) {
+  TorqueFed f(0.0);  // at rest, 40 N
+  const double rho = f.motor.drive.length_per_radian();
+  for (int k = 0; k < 20; ++k) {
+    f.step(rho * 40.0, 40.0);
+  }
+  ASSERT_FALSE(f.model_failed);
+  f.step(rho * 40.0, 0.0);  // broken; the torque has not changed yet
+  EXPECT_TRUE(f.model_result.detected[TorqueFed::kCable]) << "estimate " << f.last_estimate << " N";
+  EXPECT_DOUBLE_EQ(f.model_result.reference(TorqueFed::kCable), 40.0);
+  for (int k = 0; k < 10; ++k) {
+    f.step(rho * 40.0, 0.0);
+  }
+  EXPECT_TRUE(f.model_result.failed[TorqueFed::kCable]);
+  EXPECT_FALSE(f.raw_failed) << "tau N / r_w does not see a break at all";
 }
 
 TEST(CableFailureDetector, OptionsOutOfRangeAreRejected) {

@@ -757,5 +757,22 @@ TEST(SafetyStateMachine, Ss1MinimumTimeKeepsStoppingForTheWindowAtRest) {
   EXPECT_THROW(SafetyStateMachine(cell, options), std::invalid_argument);
 }
 
+TEST(SafetyStateMachine, InfeasibleDistributionKeepsTheSoftStopOfTheCell) {
+  // control.md: ROWC keeps the tension distribution active during any stop; an infeasible
+  // distribution that lasts (an overwhelming force) does not turn the cell's SS1 into STO: the
+  // soft stop ends at rest (or escalates by the window + margin).
+  SafetyHarness h("rowc");
+  h.start();
+  h.in.tda_feasible = false;
+  h.steps(100);  // 200 ms infeasible
+  ASSERT_EQ(h.out.state, SafetyStateKind::kStopping);
+  EXPECT_EQ(h.out.stop_category, SafetyStopCategory::kSs1);
+  h.stop_moving();
+  h.steps(20);
+  EXPECT_EQ(h.out.state, SafetyStateKind::kStopped);
+  EXPECT_FALSE(h.out.escalated);
+  EXPECT_EQ(h.count(SafetyCauseCode::kOther), 0);
+}
+
 }  // namespace
 }  // namespace cdpr
