@@ -13,6 +13,7 @@
 
 #include "cdpr/estimation/forward_kinematics.hpp"
 #include "cdpr/estimation/payload_estimator.hpp"
+#include "cdpr/estimation/state_variable_filter.hpp"
 #include "cdpr/model/cable_geometry.hpp"
 #include "cdpr/model/winch_kinematics.hpp"
 #include "cdpr/runtime/config/calibration_file.hpp"
@@ -144,6 +145,10 @@ void validate_overrides(const EstimationServiceOptions& options) {
   if (!(options.max_pose_residual > 0.0)) {
     throw std::invalid_argument("max_pose_residual: " + std::to_string(options.max_pose_residual) + " m, expected > 0");
   }
+  if (!(options.pose_motion_filter_cutoff > 0.0)) {
+    throw std::invalid_argument("pose_motion_filter_cutoff: " + std::to_string(options.pose_motion_filter_cutoff) +
+                                " Hz, expected > 0");
+  }
   if (!(options.dynamics_filter_cutoff > 0.0)) {
     throw std::invalid_argument("dynamics_filter_cutoff: " + std::to_string(options.dynamics_filter_cutoff) +
                                 " Hz, expected > 0");
@@ -181,6 +186,7 @@ struct EstimationService::Impl {
   PayloadSource source;
   ForwardKinematics fk;
   PayloadEstimator payload;
+  StateVariableFilter pose_motion_filter;  // velocity / acceleration of the FK position
   runtime::ServiceHost host;
   dds::Reader<cdpr_DriveState> state_reader;
   dds::Reader<cdpr_CableTension> tension_reader;
@@ -210,6 +216,10 @@ struct EstimationService::Impl {
   Twist twist_filtered = Twist::Zero();        // [m/s, rad/s]
   Twist acceleration_filtered = Twist::Zero(); // [m/s^2, rad/s^2]
   bool have_twist = false;
+  std::optional<std::uint64_t> previous_cycle;  // of the last DriveState processed
+  StateVariableFilterOutput pose_motion;       // of the FK position: [m], [m/s], [m/s^2]
+  Twist pose_twist = Twist::Zero();            // [m/s, rad/s] vertical velocity of the FK pose, rest 0
+  Twist pose_acceleration = Twist::Zero();     // [m/s^2, rad/s^2] vertical acceleration of the FK pose, rest 0
   bool had_issue = true;  // restart the tension filter when the inputs come back
   cdpr_PayloadEstimate payload_msg{};
   cdpr_PoseEstimate pose_msg{};
@@ -254,6 +264,9 @@ EstimationService::Impl::Impl(EstimationServiceOptions opts)
       source(payload_source(options, cell)),
       fk(cell),
       payload(source == PayloadSource::kRawTorques ? raw_cell : cell, estimator_options(cell, model, source)),
+      pose_motion_filter(StateVariableFilterOptions{.cutoff = options.pose_motion_filter_cutoff,
+                                                    .damping = 0.7,
+                                                    .period = 1.0 / cell.control.rate}),
       host(runtime::ServiceHostSettings{.name = "estimation", .options = options.service, .cell_name = cell.name,
                                         .rate_hz = cell.control.rate}),
       state_reader(host.subscriber(), deep(dds::qos_for(dds::TopicTraits<cdpr_DriveState>::kind, cell.control.rate))),
@@ -443,6 +456,13 @@ void EstimationService::Impl::on_state(const cdpr_DriveState& s) {
   payload_in.cycle = s.cycle;
   payload_in.pose = choice == PoseChoice::kSetpoint ? pose_of(setpoint) : fk_out.pose;
 
+  // The measured dynamics are differentiated per cycle: after skipped cycles (DriveStates lost
+  // while this service lagged) they restart instead of seeing a jump as one period's change.
+  if (previous_cycle && s.cycle != *previous_cycle + 1) {
+    have_twist = false;
+    pose_motion_filter.reset();
+  }
+  previous_cycle = s.cycle;
   // Measured dynamics: W^T v = (r_w / N) qdot by least squares, filtered, and its derivative.
   const GeometryStatus gs = compute_cable_geometry(cell, fk.options().model, payload_in.pose, geometry);
   if (gs != GeometryStatus::kInsideSheave && gs != GeometryStatus::kDegenerate) {
@@ -459,11 +479,28 @@ void EstimationService::Impl::on_state(const cdpr_DriveState& s) {
       acceleration_filtered += dynamics_gain * ((twist_filtered - previous) / period_s - acceleration_filtered);
     }
   }
+  // Measured vertical dynamics from the FK pose: with the elastic correction it shows the platform
+  // moving on the elastic cables while the motors stand still (ROMP after a plate drop: a 2.6 Hz
+  // bounce of +-25 mm, up to ~7 m/s^2, that the motor speeds do not see). Only the component along
+  // gravity (z of F_b) is used: it corrupts the mass directly ((W t)_z = m (g0 + a_z), relative
+  // error a_z / g0). A horizontal elastic sway leaves (W t)_z alone and moves the centre of mass
+  // only through the inertial moment about P (error a_h h / g0 for a centre of mass at height h:
+  // millimetres); ROMP with the off-axis M2 sways like that at +-0.8 m/s^2, 1.9 Hz, for seconds
+  // after the start with the motors still, and the estimate stays right (1 %, 1 cm).
+  if (pose_valid) {
+    pose_motion_filter.update(fk_out.pose.position, pose_motion);
+    pose_twist(2) = pose_motion.velocity.z();
+    pose_acceleration(2) = pose_motion.acceleration.z();
+  } else {
+    pose_motion_filter.reset();
+    pose_twist.setZero();
+    pose_acceleration.setZero();
+  }
   const Twist zero = Twist::Zero();
   const Twist setpoint_twist = setpoint_fresh ? Twist(Eigen::Map<const Twist>(setpoint.twist)) : zero;
   const Twist setpoint_acceleration = setpoint_fresh ? Twist(Eigen::Map<const Twist>(setpoint.acceleration)) : zero;
-  payload_in.twist = larger(twist_filtered, setpoint_twist);
-  payload_in.acceleration = larger(acceleration_filtered, setpoint_acceleration);
+  payload_in.twist = larger(larger(twist_filtered, pose_twist), setpoint_twist);
+  payload_in.acceleration = larger(larger(acceleration_filtered, pose_acceleration), setpoint_acceleration);
 
   // Tensions of the configured source.
   const bool torque_source = source != PayloadSource::kSensors;

@@ -181,6 +181,58 @@ TEST(PayloadEstimator, ValidityRequiresLowDynamicsAndTautCables) {
   EXPECT_EQ(estimator.update(in, out), PayloadValidity::kNoTensions);
 }
 
+// After fast motion the estimate stays invalid for three time constants of the tension filter:
+// by then a step in the tensions (the inertial force of the motion) is down to e^-3 < 5 %.
+TEST(PayloadEstimator, ValidityIsHeldForTheFilterMemoryAfterDynamics) {
+  const CellModel& cell = test::cell("romp");
+  PayloadEstimatorOptions options = PayloadEstimatorOptions::from_cell(cell);
+  options.max_speed = 0.5;
+  options.max_acceleration = 0.3;
+  ASSERT_GT(options.tensions.filter_cutoff, 0.0);
+  const double tau = 1.0 / (2.0 * std::numbers::pi * options.tensions.filter_cutoff);  // [s]
+  const int hold = static_cast<int>(std::ceil(3.0 * tau / options.tensions.period - 1e-9));
+  const double a = CableLowPassFilter(options.tensions.filter_cutoff, options.tensions.period).gain();
+  EXPECT_LT(std::pow(1.0 - a, hold), 0.05);
+  const CableVector t = static_tensions(cell, options.model, cell.home, body_with(366.0, Vec3::Zero(), cell));
+  for (const PayloadValidity reason : {PayloadValidity::kTooFast, PayloadValidity::kTooMuchAcceleration}) {
+    PayloadEstimator estimator(cell, options);
+    PayloadInput in;
+    in.pose = cell.home;
+    in.measured_tensions = t;
+    PayloadOutput out;
+    ASSERT_EQ(estimator.update(in, out), PayloadValidity::kValid);
+    if (reason == PayloadValidity::kTooFast) {
+      in.twist(2) = 0.6;
+    } else {
+      in.acceleration(2) = -0.4;
+    }
+    for (int k = 0; k < 10; ++k) ASSERT_EQ(estimator.update(in, out), reason);
+    in.twist.setZero();
+    in.acceleration.setZero();
+    for (int k = 0; k < hold; ++k) ASSERT_EQ(estimator.update(in, out), reason) << "cycle " << k << " of the hold";
+    EXPECT_EQ(estimator.update(in, out), PayloadValidity::kValid);
+  }
+  // dynamics_hold = 0: valid again at once; reset() ends a hold.
+  options.dynamics_hold = 0.0;
+  PayloadEstimator immediate(cell, options);
+  PayloadInput in;
+  in.pose = cell.home;
+  in.measured_tensions = t;
+  in.acceleration(0) = 0.5;
+  PayloadOutput out;
+  EXPECT_EQ(immediate.update(in, out), PayloadValidity::kTooMuchAcceleration);
+  in.acceleration.setZero();
+  EXPECT_EQ(immediate.update(in, out), PayloadValidity::kValid);
+  options.dynamics_hold = -1.0;
+  PayloadEstimator held(cell, options);
+  in.acceleration(0) = 0.5;
+  EXPECT_EQ(held.update(in, out), PayloadValidity::kTooMuchAcceleration);
+  in.acceleration.setZero();
+  EXPECT_EQ(held.update(in, out), PayloadValidity::kTooMuchAcceleration);
+  held.reset();
+  EXPECT_EQ(held.update(in, out), PayloadValidity::kValid);
+}
+
 TEST(TensionEstimator, InvertsTheMotorDynamicsExactlyWithoutFilter) {
   const CellModel& cell = test::cell("rowc");
   TensionEstimatorOptions options = TensionEstimatorOptions::from_cell(cell);

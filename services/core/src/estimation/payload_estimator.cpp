@@ -1,6 +1,7 @@
 #include "cdpr/estimation/payload_estimator.hpp"
 
 #include <cmath>
+#include <numbers>
 
 namespace cdpr {
 
@@ -51,12 +52,18 @@ PayloadEstimatorOptions PayloadEstimatorOptions::from_cell(const CellModel& cell
 PayloadEstimator::PayloadEstimator(const CellModel& cell, const PayloadEstimatorOptions& options)
     : cell_(&cell), options_(options), tension_estimator_(cell, options.tensions) {
   geometry_.reset(cell);
+  double hold = options.dynamics_hold;  // [s]
+  if (hold < 0.0) {
+    hold = options.tensions.filter_cutoff > 0.0 ? 3.0 / (2.0 * std::numbers::pi * options.tensions.filter_cutoff) : 0.0;
+  }
+  hold_cycles_ = options.tensions.period > 0.0 ? static_cast<int>(std::ceil(hold / options.tensions.period - 1e-9)) : 0;
 }
 
 void PayloadEstimator::reset() {
   tension_estimator_.reset();
   geometry_.reset(*cell_);
   has_valid_ = false;
+  hold_remaining_ = 0;
 }
 
 PayloadValidity PayloadEstimator::update(const PayloadInput& input, PayloadOutput& output) {
@@ -87,6 +94,19 @@ PayloadValidity PayloadEstimator::update(const PayloadInput& input, PayloadOutpu
       compute_payload(*cell_, options_.model, input.pose, output.tensions, geometry_,
                       output.estimate, options_.center_of_mass_height);
 
+  // Dynamics of this cycle, and the hold after the last violation.
+  const bool too_fast = options_.max_speed > 0.0 && input.twist.head<3>().norm() > options_.max_speed;
+  const bool too_much_acceleration =
+      options_.max_acceleration > 0.0 && input.acceleration.head<3>().norm() > options_.max_acceleration;
+  bool held = false;
+  if (too_fast || too_much_acceleration) {
+    hold_remaining_ = hold_cycles_;
+    held_reason_ = too_fast ? PayloadValidity::kTooFast : PayloadValidity::kTooMuchAcceleration;
+  } else if (hold_remaining_ > 0) {
+    --hold_remaining_;
+    held = true;
+  }
+
   output.low_tension_cables = 0;
   for (int i = 0; i < kCableCount; ++i) {
     if (output.tensions(i) < options_.min_tension) output.low_tension_cables |= (1u << i);
@@ -99,13 +119,9 @@ PayloadValidity PayloadEstimator::update(const PayloadInput& input, PayloadOutpu
   if (output.low_tension_cables != 0 || cs == PayloadComputeStatus::kNoMass) {
     return finish(PayloadValidity::kLowTension);
   }
-  if (options_.max_speed > 0.0 && input.twist.head<3>().norm() > options_.max_speed) {
-    return finish(PayloadValidity::kTooFast);
-  }
-  if (options_.max_acceleration > 0.0 &&
-      input.acceleration.head<3>().norm() > options_.max_acceleration) {
-    return finish(PayloadValidity::kTooMuchAcceleration);
-  }
+  if (too_fast) return finish(PayloadValidity::kTooFast);
+  if (too_much_acceleration) return finish(PayloadValidity::kTooMuchAcceleration);
+  if (held) return finish(held_reason_);
   return finish(PayloadValidity::kValid);
 }
 

@@ -12,7 +12,12 @@
 // Tension sources: force sensors, or motor torques minus the friction model and the motor inertia
 // term, both low-pass filtered (tension_estimator.hpp documents the filter).
 // Validity: |pdot| <= max_speed, |pddot| <= max_acceleration (setpoint twist and acceleration,
-// linear part), every tension >= min_tension, geometry computed.
+// linear part), every tension >= min_tension, geometry computed. The dynamics must have been low
+// for the memory of the tension filter too: after a cycle above max_speed / max_acceleration the
+// estimate stays invalid (same reason) for `dynamics_hold` [s], by default three time constants
+// 3 / (2 pi f_c) of the tension low-pass (ROMP, 1 Hz: 0.48 s, 95 % of the inertial forces of the
+// motion gone from the filtered tensions). Without it an oscillating platform (the elastic bounce
+// after a plate drop: +-7 m/s^2 at 2.6 Hz) would pass the check at every zero of its acceleration.
 
 #include <cstdint>
 #include <optional>
@@ -57,6 +62,9 @@ struct PayloadEstimatorOptions {
   double max_acceleration = 0.0;          // [m/s^2] validity; <= 0: not checked
   double min_tension = 0.0;               // [N] validity: every cable at least this
   double center_of_mass_height = 0.0;     // [m] assumed s_p,z in F_p
+  // [s] invalid for this long after a cycle above max_speed / max_acceleration; < 0: three time
+  // constants of the tension filter, 3 / (2 pi tensions.filter_cutoff) (0 without filter); 0: none.
+  double dynamics_hold = -1.0;
 
   // From the cell's estimation settings (model, source, filter_cutoff, max_speed,
   // max_acceleration, min_tension) and control rate.
@@ -107,6 +115,9 @@ class PayloadEstimator {
   CableGeometry geometry_;
   PayloadResult last_valid_;
   bool has_valid_ = false;
+  int hold_cycles_ = 0;      // dynamics_hold in cycles of tensions.period
+  int hold_remaining_ = 0;   // cycles still held invalid after the last dynamics violation
+  PayloadValidity held_reason_ = PayloadValidity::kTooFast;
 };
 
 [[nodiscard]] const char* to_string(PayloadValidity validity);

@@ -18,9 +18,15 @@
 //    valid = false while: the sensors used report SENSOR_FAULT / OUT_OF_RANGE / ABSENT or are stale
 //    (> 5 cycles), the drives used for torques are faulty, disabled, in STO or braked, no pose is
 //    available, or the PayloadEstimator says so (speed, acceleration, low tension...). The
-//    dynamics checked are the larger of the setpoint's and the measured ones (twist from the motor
-//    speeds by least squares on W^T v = (r_w/N) qdot, acceleration its filtered derivative). The
-//    reason is logged once per change.
+//    dynamics checked are the largest (linear norm) of the setpoint's and two measured ones: the
+//    twist from the motor speeds by least squares on W^T v = (r_w/N) qdot with its filtered
+//    derivative, and the vertical velocity / acceleration of the FK position
+//    (state_variable_filter.hpp, pose_motion_filter_cutoff), which also sees the platform bouncing
+//    on the elastic cables while the motors stand still (a plate drop); vertical only, because
+//    that is what corrupts the mass (relative error a_z / g0), while a horizontal elastic sway
+//    moves the centre of mass by millimetres only. After a speed / acceleration violation the
+//    estimate stays invalid for the memory of the tension filter (PayloadEstimatorOptions::
+//    dynamics_hold). The reason is logged once per change.
 //
 // Lifecycle on ServiceStatus: READY until the first DriveState, ACTIVE while estimating, STOPPING
 // on SIGINT/SIGTERM, FINISHED. Cycle compute time in ServiceStatus (host statistics).
@@ -50,6 +56,9 @@ struct EstimationServiceOptions {
   std::string calibration_file;       // --calibration FILE (pre-tensions, home angles, friction)
   double max_pose_residual = 1e-3;    // [m] PoseEstimate valid only below this RMS length residual
   double dynamics_filter_cutoff = 5.0;  // [Hz] low-pass of the measured twist and acceleration
+  // [Hz] second-order filter of the FK position for its velocity and acceleration: 2 Hz keeps the
+  // acceleration noise of the FK pose (ROMP ~0.07 mm -> ~0.012 m/s^2) far below max_acceleration.
+  double pose_motion_filter_cutoff = 2.0;
 };
 
 // Adds --cell --domain --partition --log-level --log-file, --model, --source and --calibration.
