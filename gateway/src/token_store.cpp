@@ -71,6 +71,15 @@ TokenStore TokenStore::parse(std::string_view text, std::string_view source) {
     if (end == std::string_view::npos) {
       end = text.size();
     }
+    // A comment runs to the end of its line: a ';' inside it does not start an entry (the token
+    // file deploy/run generates has one in its header comment).
+    const std::size_t first = text.find_first_not_of(" \t\r", begin);
+    if (first != std::string_view::npos && first < end && text[first] == '#') {
+      end = text.find('\n', begin);
+      if (end == std::string_view::npos) {
+        end = text.size();
+      }
+    }
     ++line_number;
     const std::string_view line = text.substr(begin, end - begin);
     begin = end + 1;

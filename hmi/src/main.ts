@@ -22,10 +22,25 @@ import { PlotsPanel } from "./view/plots";
 import { ProgramPanel } from "./view/program_panel";
 import { TeleopPanel } from "./view/teleop_panel";
 
+/**
+ * [Hz] The views take the newest snapshot at most this often. Snapshots come at the gateway rate
+ * (50 Hz); on a busy page (the 3D twin rendered in software on a panel PC, a loaded machine) the
+ * surplus ones are dropped instead of queueing behind the teleop stream, the dead-man and the
+ * e-stop on the one main thread.
+ */
+const SNAPSHOT_VIEW_HZ = 20;
+
 function start(token: string | null): void {
   const state = new AppState(token !== null);
   const root = document.getElementById("app")!;
   root.replaceChildren();
+  let snapshotViewPending = false;
+  let lastSnapshotView = -Infinity;
+  const showSnapshot = () => {
+    snapshotViewPending = false;
+    lastSnapshotView = performance.now();
+    state.emit("snapshot");
+  };
 
   const connection = new GatewayConnection({
     url: () => gatewayUrl(window.location, token),
@@ -42,7 +57,10 @@ function start(token: string | null): void {
         case SERVER_TOPICS.snapshot:
           state.snapshot = message as CellSnapshot;
           state.snapshotTimeMs = receiveTimeMs;
-          state.emit("snapshot");
+          if (!snapshotViewPending) {
+            snapshotViewPending = true;
+            setTimeout(showSnapshot, Math.max(0, lastSnapshotView + 1000 / SNAPSHOT_VIEW_HZ - performance.now()));
+          }
           break;
         case SERVER_TOPICS.geometry:
           state.geometry = message as CellGeometry;

@@ -1,6 +1,6 @@
 // End-to-end tests of the operator HMI in a real browser against the whole simulated cell.
 //
-// The suite starts the launcher (cdpr-launch romp --realtime, with cdpr-gateway serving the built
+// The suite starts the launcher (cdpr-launch romp --lockstep, with cdpr-gateway serving the built
 // HMI on a free port and a token file of this run: operator, maintainer, viewer) in the test's own
 // DDS domain and partition, reads SimTruth / DriveState / SafetyState / MotionStatus itself, and
 // runs each browser step of hmi_steps.mjs (Node + playwright-core + Debian Chromium) as a child
@@ -11,10 +11,28 @@
 //                   its joystick drag moves nothing;
 //   3. GcodeError:  a program with an error shows "line L:C: message" and marks line L (= MotionStatus);
 //   4. Joystick:    dead-man (Space) + joystick drag to +x moves the platform (SimTruth) in +x, letting
-//                   go of the dead-man brings it to rest;
+//                   go of the dead-man brings it to rest (stick still deflected);
 //   5. EmergencyStop: the e-stop button stops the cell (SafetyState STOPPED, brakes, STO) and the
 //                   HMI shows the cause text of SafetyState.
 // The cell is shared by the tests of the suite, which run in this order (the e-stop last).
+//
+// Pacing: lockstep. The realtime cell supervises 5-cycle (10 ms) deadlines of DriveCommand,
+// PlatformSetpoint and DriveState; its services are ordinary (not SCHED_FIFO) processes, and on the
+// 2-core CI machine, where Chromium renders the three.js scene in software (SwiftShader) beside
+// them, a 10 ms scheduling gap is routine: measured here, the realtime cell stopped itself with
+// "DriveCommand missed its 10 ms deadline" within 0.4 s of every reset (load 2 to 7 from other
+// builds), so the joystick step never found a cell that moves. In lockstep the sim advances a cycle only once
+// control, trajectory, safety and estimation have answered it (cdpr-sim --lockstep-follow), so every
+// cycle-derived deadline holds whatever the load; the HMI side is the product's unchanged: the same
+// gateway, Foxglove channels, tokens, teleop lease (wall clock, 250 ms), dead-man and e-stop path.
+// What differs is only the pace: drive time runs at the speed the services manage (measured
+// 1.2x real time on the loaded machine, slower while Chromium renders), so durations of the cell
+// (stop times) are measured in drive cycles, and the steps wait on what the HMI shows (cell ready,
+// "You have control", MotionStatus TELEOP / IDLE), with bounded waits, not on wall-clock sleeps.
+// A lockstep cell takes every free cycle of the CPU, so it runs at nice +5 and yields to the
+// browser; Chromium runs without CAP_SYS_NICE (see run_step).
+// $CDPR_E2E_PACING=realtime runs the suite against the realtime cell (a machine with real-time
+// scheduling for the services).
 //
 // Screenshots: <build>/tests/e2e/screenshots/*.png. Summaries: results_dir()/HmiE2e.*.json.
 // Development overrides: $CDPR_E2E_LAUNCHER (another cdpr-launch), $CDPR_E2E_BIN_DIR (--bin-dir),
@@ -58,9 +76,17 @@ using nlohmann::json;
 
 constexpr double kRateHz = 500.0;                 // [Hz] ROMP drive rate (cell file default)
 constexpr double kMinDisplacement = 0.005;        // [m] joystick drag: at least this far along +x
-constexpr double kRestSpeed = 0.005;              // [m/s] "at rest" after the dead-man is let go
+constexpr double kRestSpeed = 0.005;              // [m/s] "at rest" after the e-stop; "moving" before the release
+constexpr double kMaxStopDistance = 0.05;         // [m] travel after the dead-man release: at <= 0.1 m/s, the
+                                                  //     gateway's 250 ms lease of a stalled page plus the ramp down
+constexpr double kSettleTime = 1.0;               // [s] of drive time after the release: the motion has stopped
+constexpr double kSettleBand = 0.005;             // [m] from then on the platform stays this close to where it
+                                                  //     settled (ROMP sways ~±2 mm, decaying over seconds)
 constexpr double kViewerMaxDisplacement = 0.001;  // [m] a viewer's drag moves nothing
 constexpr auto kStepTimeout = 240s;               // one browser step (Chromium start + page + step)
+constexpr const char* kSetpriv = "/usr/bin/setpriv";
+constexpr const char* kNice = "/usr/bin/nice";
+constexpr int kCellNice = 5;                        // niceness of the lockstep cell (see SetUpTestSuite)
 
 std::int64_t wall_ms() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -97,6 +123,12 @@ std::string random_token() {
   return text.str();
 }
 
+std::size_t count_lines(const std::string& text, const std::string& needle) {
+  std::size_t count = 0;
+  for (std::size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + needle.size())) ++count;
+  return count;
+}
+
 std::string tail(const std::string& text, std::size_t max_lines) {
   std::size_t position = text.size();
   for (std::size_t lines = 0; position > 0 && lines <= max_lines; --position) {
@@ -108,11 +140,13 @@ std::string tail(const std::string& text, std::size_t max_lines) {
 // One SimTruth / DriveState / SafetyState observation with the wall clock of its arrival.
 struct TruthSample {
   std::int64_t t_ms = 0;
+  std::uint64_t cycle = 0;    // drive cycle
   std::array<double, 3> p{};  // [m]
   double speed = 0.0;         // [m/s] |linear twist|
 };
 struct DriveSample {
   std::int64_t t_ms = 0;
+  std::uint64_t cycle = 0;  // drive cycle
   bool all_brakes = false;
   bool sto = false;
 };
@@ -132,6 +166,7 @@ struct StepRun {
   std::vector<TruthSample> truth;
   std::vector<DriveSample> drives;
   std::vector<SafetySample> safety;
+  std::vector<std::string> resets;  // stops the test reset before the step's action (their causes)
   int motion_error_line = 0;
   int motion_error_column = 0;
   std::string motion_error_text;
@@ -149,6 +184,14 @@ struct StepRun {
       if (sample.t_ms <= t_ms) best = &sample;
     }
     return best;
+  }
+  // Drive cycle of the newest DriveState at or before t (0 if none).
+  [[nodiscard]] std::uint64_t cycle_at(std::int64_t t_ms) const {
+    std::uint64_t cycle = 0;
+    for (const DriveSample& sample : drives) {
+      if (sample.t_ms <= t_ms) cycle = sample.cycle;
+    }
+    return cycle;
   }
   [[nodiscard]] std::string describe() const {
     std::ostringstream text;
@@ -177,6 +220,9 @@ class HmiE2e : public ::testing::Test {
       dds::Reader<cdpr_MotionStatus> motion;
     };
     std::unique_ptr<Readers> readers;
+    std::unique_ptr<dds::Writer<cdpr_SafetyRequest>> reset_writer;  // RESET as the maintainer would press it
+    std::uint64_t reset_id = 0;
+    std::chrono::steady_clock::time_point next_reset{};
     dds::OwnedSample<cdpr_SafetyState> safety_sample;
     dds::OwnedSample<cdpr_MotionStatus> motion_sample;
     cdpr_SimTruth last_truth{};
@@ -216,9 +262,10 @@ class HmiE2e : public ::testing::Test {
     }
     c.url = "http://127.0.0.1:" + std::to_string(c.port) + "/";
     c.group = std::make_unique<launch::ProcessGroup>(c.env.group_options());
-    // Realtime: the HMI is interactive. $CDPR_E2E_PACING=lockstep for a machine too loaded for it.
+    // Lockstep unless $CDPR_E2E_PACING=realtime (see the header comment).
     const char* pacing = std::getenv("CDPR_E2E_PACING");
-    const std::string mode = pacing != nullptr && std::string(pacing) == "lockstep" ? "--lockstep" : "--realtime";
+    const std::string mode = pacing != nullptr && std::string(pacing) == "realtime" ? "--realtime" : "--lockstep";
+    std::printf("[ pacing   ] the cell runs %s\n", mode.c_str());
     std::vector<std::string> arguments{mode, "--port", std::to_string(c.port), "--tokens", tokens.string(),
                                        "--run-dir", c.run_dir.string()};
     if (const char* bin = std::getenv("CDPR_E2E_BIN_DIR"); bin != nullptr && *bin != '\0') {
@@ -231,6 +278,14 @@ class HmiE2e : public ::testing::Test {
     if (!fs::exists(spec.executable)) {
       c.startup_error = "launcher " + spec.executable.string() + " missing (build cdpr-launch)";
       return;
+    }
+    // The lockstep cell runs as fast as the CPU lets it, and its pace does not change its results;
+    // the browser is interactive (the gateway's 250 ms teleop lease, the page's timers). On the
+    // 2 cores they share, the cell (launcher and services) yields to the browser: nice +kCellNice,
+    // as if the HMI ran on its own panel PC.
+    if (mode == "--lockstep" && fs::exists(kNice)) {
+      spec.arguments.insert(spec.arguments.begin(), {"-n", std::to_string(kCellNice), spec.executable.string()});
+      spec.executable = kNice;
     }
     c.group->start(spec);
     const auto ready = c.group->wait_ready({"launcher"}, 240s);
@@ -269,35 +324,48 @@ class HmiE2e : public ::testing::Test {
     ASSERT_TRUE(cell_->startup_error.empty()) << "the cell did not start: " << cell_->startup_error;
   }
 
-  // The cell NORMAL again after a stop the test did not cause (a realtime cell on a loaded machine
-  // misses deadlines): a RESET as the maintainer would press it, once every cause has cleared.
-  // Returns the causes of the stop that was reset ("" when the cell was NORMAL).
+  // The causes of the newest SafetyState, "; "-separated.
+  static std::string causes_text() {
+    std::string causes;
+    for (const std::string& cause : cell_->safety_causes) causes += (causes.empty() ? "" : "; ") + cause;
+    return causes.empty() ? "(no cause listed)" : causes;
+  }
+
+  // One RESET (at most one a second) when the cell is stopped and safety allows a reset; true if sent.
+  static bool reset_if_stopped(const char* why) {
+    Cell& c = *cell_;
+    if (c.safety_state == cdpr_SAFETY_NORMAL || !c.safety_sample->reset_allowed) return false;
+    if (std::chrono::steady_clock::now() < c.next_reset) return false;
+    if (!c.reset_writer) {
+      c.reset_writer = std::make_unique<dds::Writer<cdpr_SafetyRequest>>(c.probe->writer<cdpr_SafetyRequest>());
+      (void)c.reset_writer->wait_for_readers(1, kDiscoveryTimeout);
+    }
+    dds::OwnedSample<cdpr_SafetyRequest> reset;
+    reset->request_id = ++c.reset_id;
+    reset->kind = cdpr_SAFETY_REQUEST_RESET;
+    dds::assign_string(reset->operator_id, "e2e-maintainer");
+    dds::assign_string(reset->reason, why);
+    (void)c.reset_writer->write(*reset);
+    c.next_reset = std::chrono::steady_clock::now() + 1s;
+    return true;
+  }
+
+  // The cell NORMAL again after a stop the test did not cause (on a loaded machine a service can
+  // miss a deadline or a liveliness lease): a RESET as the maintainer would press it, once every
+  // cause has cleared. Returns the causes of the stop that was reset ("" when the cell was NORMAL).
   static std::string ensure_normal(std::chrono::seconds timeout) {
     Cell& c = *cell_;
     poll(nullptr);
     if (c.safety_state == cdpr_SAFETY_NORMAL) return {};
-    std::string causes;
-    for (const std::string& cause : c.safety_causes) causes += (causes.empty() ? "" : "; ") + cause;
+    const std::string causes = causes_text();
     std::printf("[ warning  ] the cell is not NORMAL before the step (%s); resetting it\n", causes.c_str());
-    dds::Writer<cdpr_SafetyRequest> writer = c.probe->writer<cdpr_SafetyRequest>();
-    (void)writer.wait_for_readers(1, kDiscoveryTimeout);
     const auto deadline = std::chrono::steady_clock::now() + timeout;
-    auto next_reset = std::chrono::steady_clock::now();
-    std::uint64_t id = 0;
     while (std::chrono::steady_clock::now() < deadline && c.safety_state != cdpr_SAFETY_NORMAL) {
-      if (std::chrono::steady_clock::now() >= next_reset && c.safety_sample->reset_allowed) {
-        dds::OwnedSample<cdpr_SafetyRequest> reset;
-        reset->request_id = ++id;
-        reset->kind = cdpr_SAFETY_REQUEST_RESET;
-        dds::assign_string(reset->operator_id, "e2e-maintainer");
-        dds::assign_string(reset->reason, "HMI e2e test: reset before the next step");
-        (void)writer.write(*reset);
-        next_reset = std::chrono::steady_clock::now() + 1s;
-      }
+      (void)reset_if_stopped("HMI e2e test: reset before the next step");
       std::this_thread::sleep_for(20ms);
       poll(nullptr);
     }
-    return causes.empty() ? "(no cause listed)" : causes;
+    return causes;
   }
 
   static std::string gateway_log_tail(std::size_t lines) {
@@ -315,7 +383,7 @@ class HmiE2e : public ::testing::Test {
       c.last_truth = truth;
       c.have_truth = true;
       if (run) {
-        run->truth.push_back({now, {truth.position[0], truth.position[1], truth.position[2]},
+        run->truth.push_back({now, truth.cycle, {truth.position[0], truth.position[1], truth.position[2]},
                               std::hypot(truth.twist[0], truth.twist[1], truth.twist[2])});
       }
     }
@@ -326,7 +394,7 @@ class HmiE2e : public ::testing::Test {
       if (run) {
         bool brakes = true;
         for (bool engaged : drive.brake_engaged) brakes = brakes && engaged;
-        run->drives.push_back({now, brakes, drive.sto});
+        run->drives.push_back({now, drive.cycle, brakes, drive.sto});
       }
     }
     if (c.readers->safety.take_latest(c.safety_sample).count > 0) {
@@ -345,9 +413,12 @@ class HmiE2e : public ::testing::Test {
   }
 
   // Runs `node hmi_steps.mjs STEP ...` with `token`, sampling DDS until it ends (bounded), then
-  // `extra_ms` more.
+  // `extra_ms` more. With `keep_normal_until` (an event of the step): until the step prints it, a
+  // stop of the cell (not of the test's making: the steps that need a NORMAL cell act only once
+  // the page shows it ready) is reset as the maintainer would, and recorded in StepRun::resets;
+  // from the event on the cell is left alone and the test checks it stays NORMAL.
   static StepRun run_step(const std::string& step, const std::string& token, std::vector<std::string> extra = {},
-                          std::int64_t extra_ms = 0) {
+                          std::int64_t extra_ms = 0, const std::string& keep_normal_until = {}) {
     Cell& c = *cell_;
     StepRun run;
     launch::ProcessSpec spec;
@@ -357,8 +428,20 @@ class HmiE2e : public ::testing::Test {
                       screenshot_dir().string()};
     spec.arguments.insert(spec.arguments.end(), extra.begin(), extra.end());
     spec.environment = {"CDPR_E2E_TOKEN=" + token};
+    // Chromium raises its browser and GPU processes to nice -8 when it may (root with CAP_SYS_NICE, as
+    // on a CI runner as root; not in a default Docker container, not for an operator's desktop session),
+    // and its software rasterizer then takes the CPU from the cell. Run it as an operator's PC
+    // would: without CAP_SYS_NICE.
+    if (::geteuid() == 0 && fs::exists(kSetpriv)) {
+      spec.arguments.insert(spec.arguments.begin(), {"--bounding-set=-sys_nice", "--inh-caps=-sys_nice", spec.executable.string()});
+      spec.executable = kSetpriv;
+    }
     c.group->start(spec);
     const auto deadline = std::chrono::steady_clock::now() + kStepTimeout;
+    bool guarding = !keep_normal_until.empty();
+    const std::string marker = "\"event\":\"" + keep_normal_until + "\"";
+    const fs::path step_stdout = c.group->info(spec.name).stdout_log;
+    bool reported = false;
     while (c.group->running(spec.name)) {
       if (std::chrono::steady_clock::now() > deadline) {
         run.timed_out = true;
@@ -366,6 +449,24 @@ class HmiE2e : public ::testing::Test {
         break;
       }
       poll(&run);
+      const bool reset_due = c.safety_sample->reset_allowed && std::chrono::steady_clock::now() >= c.next_reset;
+      if (guarding && c.safety_state != cdpr_SAFETY_NORMAL && (!reported || reset_due)) {
+        // The step prints the marker (synchronously, to a file) before it acts: read right before
+        // each reset, so a stop the step caused (the e-stop) is never reset.
+        if (read_text(step_stdout).find(marker) != std::string::npos) {
+          guarding = false;
+        } else {
+          if (!reported) {
+            run.resets.push_back(causes_text());
+            std::printf("[ warning  ] the cell stopped before the step's '%s' (%s); resetting it\n", keep_normal_until.c_str(),
+                        causes_text().c_str());
+            reported = true;
+          }
+          (void)reset_if_stopped("HMI e2e test: the cell stopped before the step's action; reset");
+        }
+      } else if (c.safety_state == cdpr_SAFETY_NORMAL) {
+        reported = false;
+      }
       std::this_thread::sleep_for(4ms);
     }
     const auto status = c.group->wait_exit(spec.name, 10s);
@@ -456,14 +557,17 @@ TEST_F(HmiE2e, ProgramWithAnErrorShowsTheErrorAndItsLine) {
   }
 }
 
-// Disabled until the realtime cell stays NORMAL on a loaded 2-core machine (services missed their
-// deadlines and the cell stopped itself before the drag); the HMI side works (lease, twist sent).
-TEST_F(HmiE2e, DISABLED_JoystickWithTheDeadManMovesThePlatformAndLettingGoStopsIt) {
+TEST_F(HmiE2e, JoystickWithTheDeadManMovesThePlatformAndLettingGoStopsIt) {
   TestSummary summary;
   summary["reset_before"] = ensure_normal(60s);
   ASSERT_EQ(cell_->safety_state, cdpr_SAFETY_NORMAL) << "the cell is not NORMAL before the joystick test";
-  const StepRun run = run_step("joystick", cell_->operator_token, {"--hold-ms", "3000", "--after-ms", "2500"}, 300);
+  // Hold 3 s once the cell follows the stick; after the release wait (at most 20 s) for the HMI to
+  // show the motion ended and the platform still for 2 s, the stick still deflected.
+  const std::size_t lease_timeouts_before = count_lines(gateway_log_tail(100000), "teleop lease released: no input");
+  const StepRun run = run_step("joystick", cell_->operator_token,
+                               {"--hold-ms", "3000", "--after-ms", "2000", "--stop-timeout-ms", "20000"}, 300, "ready_shown");
   summary["browser"] = run.result;
+  summary["resets_before_the_drag"] = run.resets;
   ASSERT_FALSE(run.result.is_null()) << "the browser step printed no result: " << run.describe();
   EXPECT_EQ(run.exit_code, 0) << "problems: " << problems(run).dump() << "\n" << run.describe() << "\ngateway log:\n"
                               << gateway_log_tail(20);
@@ -471,6 +575,13 @@ TEST_F(HmiE2e, DISABLED_JoystickWithTheDeadManMovesThePlatformAndLettingGoStopsI
   const auto up = run.event_ms("deadman_up");
   const auto end = run.event_ms("drag_end");
   ASSERT_TRUE(down && up && end) << "missing events: " << run.describe();
+  // Safety stayed NORMAL from the dead-man press to the end (no stop of the cell's own making).
+  std::vector<std::string> stop_causes;
+  for (const SafetySample& s : run.safety) {
+    if (s.t_ms >= *down && s.state != cdpr_SAFETY_NORMAL && stop_causes.empty()) stop_causes = s.causes;
+  }
+  summary["stop_causes_during_step"] = stop_causes;
+  EXPECT_TRUE(stop_causes.empty()) << "the cell stopped during the joystick step: " << json(stop_causes).dump();
   const TruthSample* start = run.truth_at(*down);
   const TruthSample* release = run.truth_at(*up);
   ASSERT_TRUE(start && release) << "no SimTruth during the step";
@@ -479,47 +590,96 @@ TEST_F(HmiE2e, DISABLED_JoystickWithTheDeadManMovesThePlatformAndLettingGoStopsI
   for (const TruthSample& s : run.truth) {
     if (s.t_ms >= *down && s.t_ms <= *up) peak_speed = std::max(peak_speed, s.speed);
   }
-  // Stop: the first sample after the release from which the speed stays under kRestSpeed.
-  std::optional<std::int64_t> rest_ms;
-  for (const TruthSample& s : run.truth) {
-    if (s.t_ms < *up) continue;
-    if (s.speed < kRestSpeed) {
-      if (!rest_ms) rest_ms = s.t_ms;
-    } else {
-      rest_ms.reset();
-    }
-  }
+  // Stop: after the release the platform travels at most kMaxStopDistance, and from kSettleTime
+  // of drive time on, with the stick still deflected, it stays within kSettleBand of where it
+  // settled (the suspended platform sways after the stop; the sway decays, it does not travel).
   const TruthSample* at_end = run.truth_at(*end);
-  const double drift = at_end ? std::hypot(at_end->p[0] - release->p[0], at_end->p[1] - release->p[1], at_end->p[2] - release->p[2]) : 0.0;
+  ASSERT_TRUE(at_end != nullptr);
+  const auto distance = [](const TruthSample& a, const TruthSample& b) {
+    return std::hypot(b.p[0] - a.p[0], b.p[1] - a.p[1], b.p[2] - a.p[2]);
+  };
+  const std::uint64_t settle_cycle = release->cycle + static_cast<std::uint64_t>(kSettleTime * kRateHz);
+  double stop_distance = 0.0;  // [m] largest distance from the release position
+  double band = 0.0;           // [m] largest distance from the position at the stick release, after settling
+  std::size_t settled_samples = 0;
+  double speed_at_end = 0.0;
+  for (const TruthSample& s : run.truth) {
+    if (s.t_ms < *up || s.t_ms > *end) continue;
+    stop_distance = std::max(stop_distance, distance(*release, s));
+    if (s.cycle >= settle_cycle) {
+      band = std::max(band, distance(*at_end, s));
+      ++settled_samples;
+    }
+    speed_at_end = s.speed;
+  }
+  const double drift = distance(*release, *at_end);
+  const double observed_s = (static_cast<double>(at_end->cycle) - static_cast<double>(release->cycle)) / kRateHz;
+  const double held_drive_s = (static_cast<double>(release->cycle) - static_cast<double>(start->cycle)) / kRateHz;
   summary["displacement_m"] = d;
+  summary["held_drive_time_s"] = held_drive_s;
+  summary["held_wall_time_s"] = (*up - *down) / 1000.0;
   summary["peak_speed_m_s"] = peak_speed;
-  summary["stop_time_s"] = rest_ms ? json((*rest_ms - *up) / 1000.0) : json();
+  summary["stop_distance_m"] = stop_distance;
+  summary["settled_band_m"] = band;
+  summary["settled_samples"] = settled_samples;
+  summary["observed_after_release_s"] = observed_s;
+  summary["speed_at_stick_release_m_s"] = speed_at_end;
   summary["motion_after_release_m"] = drift;
   summary["samples"] = run.truth.size();
-  std::printf("[ figures  ] joystick: displacement (%.4f, %.4f, %.4f) m in %.2f s, peak speed %.4f m/s, stop time %s s after the "
-              "dead-man release, %.4f m moved after the release\n",
-              d[0], d[1], d[2], (*up - *down) / 1000.0, peak_speed,
-              rest_ms ? std::to_string((*rest_ms - *up) / 1000.0).c_str() : "n/a", drift);
+  // The motion after the release, every 0.1 s of drive time: [s, speed m/s, x m].
+  json after_release = json::array();
+  double next_t = 0.0;
+  for (const TruthSample& s : run.truth) {
+    if (s.cycle < release->cycle) continue;
+    const double t = (static_cast<double>(s.cycle) - static_cast<double>(release->cycle)) / kRateHz;
+    if (t + 1e-9 < next_t) continue;
+    after_release.push_back({std::round(t * 1000.0) / 1000.0, s.speed, s.p[0]});
+    next_t = t + 0.1;
+  }
+  summary["after_release"] = after_release;
+  summary["hmi_displacement_m"] = run.result["result"].value("hmi_displacement_m", json());
+  std::printf("[ figures  ] joystick: displacement (%.4f, %.4f, %.4f) m in %.2f s of drive time (%.2f s wall), peak speed "
+              "%.4f m/s; after the dead-man release: %.4f m travel at most, then within %.4f m for %.2f s of drive time with "
+              "the stick still deflected (%.4f m/s at the end)\n",
+              d[0], d[1], d[2], held_drive_s, (*up - *down) / 1000.0, peak_speed, stop_distance, band,
+              observed_s - kSettleTime, speed_at_end);
+  // It was moving when the dead-man was let go (within the last 0.5 s of drive time before).
+  double speed_before_release = 0.0;
+  for (const TruthSample& s : run.truth) {
+    if (s.t_ms <= *up && s.cycle + static_cast<std::uint64_t>(kRateHz / 2) >= release->cycle) {
+      speed_before_release = std::max(speed_before_release, s.speed);
+    }
+  }
+  summary["speed_before_release_m_s"] = speed_before_release;
+  // The browser's teleop stream stalled for longer than the lease timeout this often (the gateway
+  // released the lease and stopped the cell; the next input took it again).
+  summary["lease_timeouts"] = count_lines(gateway_log_tail(100000), "teleop lease released: no input") - lease_timeouts_before;
   EXPECT_GT(d[0], kMinDisplacement) << "the platform did not move along +x while the joystick was dragged to the right";
+  EXPECT_GT(speed_before_release, kRestSpeed) << "the platform was not moving when the dead-man was let go";
   EXPECT_GT(d[0], 2.0 * std::hypot(d[1], d[2])) << "the motion is not along the drag direction";
-  ASSERT_TRUE(rest_ms.has_value()) << "the platform was not at rest (< " << kRestSpeed << " m/s) by the end of the "
-                                   << "step after the dead-man was let go";
-  EXPECT_LT(*rest_ms - *up, 2000) << "the platform needed more than 2 s to stop after the dead-man release";
-  EXPECT_LT(*rest_ms, *end) << "at rest only after the stick was released as well: the dead-man did not stop it";
+  EXPECT_LT(stop_distance, kMaxStopDistance) << "the platform travelled too far after the dead-man was let go";
+  ASSERT_GE(observed_s, kSettleTime + 0.5) << "the stick was released too soon after the dead-man to see the platform settle";
+  EXPECT_GT(settled_samples, 10U);
+  EXPECT_LT(band, kSettleBand) << "the platform kept moving with the dead-man released and the stick still deflected";
+  // The HMI's displayed pose (PoseEstimate of the snapshot) moved along +x as well.
+  const json shown = run.result["result"].value("hmi_displacement_m", json());
+  EXPECT_TRUE(shown.is_number() && shown.get<double>() > kMinDisplacement)
+      << "the HMI's displayed pose did not follow the platform: " << shown.dump();
 }
 
-// Disabled for the same reason: the cell was already stopped when the button was clicked.
-TEST_F(HmiE2e, DISABLED_EmergencyStopButtonStopsTheCellAndShowsTheCause) {
+TEST_F(HmiE2e, EmergencyStopButtonStopsTheCellAndShowsTheCause) {
   TestSummary summary;
   summary["reset_before"] = ensure_normal(60s);
   ASSERT_EQ(cell_->safety_state, cdpr_SAFETY_NORMAL) << "the cell is not NORMAL before the e-stop test";
-  const StepRun run = run_step("estop", cell_->operator_token, {}, 1500);
+  const StepRun run = run_step("estop", cell_->operator_token, {}, 1500, "ready_shown");
   summary["browser"] = run.result;
+  summary["resets_before_the_click"] = run.resets;
   ASSERT_FALSE(run.result.is_null()) << "the browser step printed no result: " << run.describe();
   EXPECT_EQ(run.exit_code, 0) << "problems: " << problems(run).dump() << "\n" << run.describe() << "\ngateway log:\n"
                               << gateway_log_tail(20);
-  const auto clicked = run.event_ms("estop_clicked");
-  ASSERT_TRUE(clicked) << run.describe();
+  // From the moment the click starts (the HMI sends the e-stop on pointerdown, inside the click).
+  const auto clicked = run.event_ms("estop_pressing");
+  ASSERT_TRUE(clicked && run.event_ms("estop_clicked")) << run.describe();
   std::optional<std::int64_t> stopping_ms, stopped_ms, brakes_ms;
   std::vector<std::string> dds_causes;
   int state_before_click = -1;
@@ -529,40 +689,56 @@ TEST_F(HmiE2e, DISABLED_EmergencyStopButtonStopsTheCellAndShowsTheCause) {
   summary["state_before_click"] = state_before_click;
   EXPECT_NE(state_before_click, static_cast<int>(cdpr_SAFETY_STOPPING)) << "the cell was already stopping before the click";
   EXPECT_NE(state_before_click, static_cast<int>(cdpr_SAFETY_STOPPED))
-      << "the cell was already STOPPED before the e-stop click (a realtime service missed a deadline on the loaded "
-         "machine): the e-stop's own effect is not measured";
+      << "the cell was already STOPPED before the e-stop click: the e-stop's own effect is not measured";
   for (const SafetySample& s : run.safety) {
     if (s.t_ms + 50 < *clicked) continue;
     if ((s.state == cdpr_SAFETY_STOPPING || s.state == cdpr_SAFETY_STOPPED) && !stopping_ms) stopping_ms = s.t_ms;
     if (s.state == cdpr_SAFETY_STOPPED && !stopped_ms) stopped_ms = s.t_ms;
     if (s.state != cdpr_SAFETY_NORMAL) dds_causes = s.causes;
   }
+  std::optional<std::uint64_t> brakes_cycle;
   for (const DriveSample& s : run.drives) {
-    if (s.t_ms >= *clicked && s.all_brakes && s.sto && !brakes_ms) brakes_ms = s.t_ms;
+    if (s.t_ms >= *clicked && s.all_brakes && s.sto && !brakes_ms) {
+      brakes_ms = s.t_ms;
+      brakes_cycle = s.cycle;
+    }
   }
+  const std::uint64_t click_cycle = run.cycle_at(*clicked);
   const auto seconds = [&](const std::optional<std::int64_t>& t) { return t ? json((*t - *clicked) / 1000.0) : json(); };
+  const json brakes_drive_s =
+      brakes_cycle && click_cycle > 0 ? json((static_cast<double>(*brakes_cycle) - static_cast<double>(click_cycle)) / kRateHz) : json();
   summary["stop_seen_s"] = seconds(stopping_ms);
   summary["stopped_s"] = seconds(stopped_ms);
   summary["brakes_and_sto_s"] = seconds(brakes_ms);
+  summary["brakes_and_sto_drive_time_s"] = brakes_drive_s;
   summary["dds_causes"] = dds_causes;
-  std::printf("[ figures  ] e-stop: SafetyState stop after %s s, STOPPED after %s s, all brakes + STO after %s s (from the click)\n",
-              seconds(stopping_ms).dump().c_str(), seconds(stopped_ms).dump().c_str(), seconds(brakes_ms).dump().c_str());
+  std::printf("[ figures  ] e-stop: SafetyState stop after %s s, STOPPED after %s s, all brakes + STO after %s s (wall clock from "
+              "the click; %s s of drive time)\n",
+              seconds(stopping_ms).dump().c_str(), seconds(stopped_ms).dump().c_str(), seconds(brakes_ms).dump().c_str(),
+              brakes_drive_s.dump().c_str());
   ASSERT_TRUE(stopping_ms.has_value()) << "no SafetyState STOPPING/STOPPED after the e-stop click";
   EXPECT_TRUE(stopped_ms.has_value()) << "SafetyState never reached STOPPED";
   EXPECT_TRUE(brakes_ms.has_value()) << "DriveState never showed every brake engaged with STO";
   if (!run.truth.empty()) {
     EXPECT_LT(run.truth.back().speed, kRestSpeed) << "the platform is not at rest after the e-stop";
   }
-  // The HMI shows the cause text of SafetyState.
+  // The cause is the operator's e-stop, and the HMI shows the cause text of SafetyState.
   ASSERT_FALSE(dds_causes.empty()) << "SafetyState has no cause";
+  const std::string estop_cause = "Operator e-stop pressed by e2e-operator";
+  EXPECT_NE(std::find(dds_causes.begin(), dds_causes.end(), estop_cause), dds_causes.end())
+      << "SafetyState does not name the operator's e-stop: " << json(dds_causes).dump();
   const json shown = run.result["result"].value("causes", json::array());
   bool found = false;
+  bool estop_shown = false;
   for (const json& text : shown) {
+    const std::string line = text.get<std::string>();
     for (const std::string& cause : dds_causes) {
-      if (text.get<std::string>().find(cause) != std::string::npos) found = true;
+      if (line.find(cause) != std::string::npos) found = true;
     }
+    if (line.find(estop_cause) != std::string::npos) estop_shown = true;
   }
   EXPECT_TRUE(found) << "the HMI causes " << shown.dump() << " do not include the SafetyState causes " << json(dds_causes).dump();
+  EXPECT_TRUE(estop_shown) << "the HMI does not show \"" << estop_cause << "\": " << shown.dump();
 }
 
 }  // namespace

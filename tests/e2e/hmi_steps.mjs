@@ -3,14 +3,19 @@
 // child process with a bounded timeout while it watches the cell over DDS). One step per run:
 //
 //   node tests/e2e/hmi_steps.mjs STEP --url http://127.0.0.1:PORT/ --screenshots DIR [--gcode FILE]
-//        [--hold-ms MS] [--after-ms MS] [--timeout-ms MS]
+//        [--hold-ms MS] [--after-ms MS] [--stop-timeout-ms MS] [--timeout-ms MS]
 //   token: $CDPR_E2E_TOKEN (kept out of the command line); Chromium: $CDPR_CHROMIUM or /usr/bin/chromium
 //
 // Steps:
 //   render      page loads, connects, the 3D canvas is not blank, cables in tension colours
-//   joystick    Space held (dead-man) + planar joystick dragged to +x for --hold-ms, then Space let
-//               go with the stick still deflected for --after-ms, then the stick released
-//   estop       clicks the e-stop, waits for the safety panel to show a stop and its causes
+//   joystick    waits until the HMI shows the cell ready (safety OPERATIONAL), holds Space (dead-man)
+//               and drags the planar joystick to +x; once the HMI shows "You have control" and the
+//               cell in manual control (MotionStatus TELEOP) it holds for --hold-ms more, then lets
+//               go of Space with the stick still deflected, waits until the HMI shows the motion
+//               ended (MotionStatus IDLE) and the displayed pose still for --after-ms (at most
+//               --stop-timeout-ms after the release), then releases the stick
+//   estop       waits until the HMI shows the cell ready, clicks the e-stop, waits for the safety
+//               panel to show a stop and its causes
 //   gcode-error puts the text of --gcode into the editor, "Send edited", waits for the error line
 //   viewer      (viewer token) every operator control disabled, read-only note, e-stop enabled;
 //               then tries the dead-man + joystick anyway (the test checks nothing moves)
@@ -32,7 +37,7 @@ const LEVEL_COLOURS = { ok: [0x2e, 0xcc, 0x71], near: [0xff, 0xb0, 0x00], limit:
 const STEPS = new Set(["render", "joystick", "estop", "gcode-error", "viewer"]);
 
 function parseArgs(argv) {
-  const options = { holdMs: 3000, afterMs: 2500, timeoutMs: 90_000, gcode: null, url: null, screenshots: null };
+  const options = { holdMs: 3000, afterMs: 500, stopTimeoutMs: 20_000, timeoutMs: 90_000, gcode: null, url: null, screenshots: null };
   const positional = [];
   for (let i = 0; i < argv.length; ++i) {
     const arg = argv[i];
@@ -45,6 +50,7 @@ function parseArgs(argv) {
     else if (arg === "--gcode") options.gcode = next();
     else if (arg === "--hold-ms") options.holdMs = Number(next());
     else if (arg === "--after-ms") options.afterMs = Number(next());
+    else if (arg === "--stop-timeout-ms") options.stopTimeoutMs = Number(next());
     else if (arg === "--timeout-ms") options.timeoutMs = Number(next());
     else if (arg.startsWith("--")) throw new Error(`unknown option ${arg}`);
     else positional.push(arg);
@@ -94,7 +100,10 @@ async function cablePixels(page) {
   );
 }
 
-const text = async (page, id) => (await page.locator(testId(id)).textContent({ timeout: 2000 }).catch(() => null))?.trim() ?? null;
+// Bounded reads of elements that exist once the page is up (generous: Chromium renders in software
+// and shares 2 cores with the cell).
+const READ_TIMEOUT_MS = 10_000;
+const text = async (page, id) => (await page.locator(testId(id)).textContent({ timeout: READ_TIMEOUT_MS }).catch(() => null))?.trim() ?? null;
 
 async function openHmi(browser) {
   const page = await newHmiPage(browser, { width: 1920, height: 1080 });
@@ -119,6 +128,68 @@ async function waitForCellData(page) {
       timeout: options.timeoutMs,
     })
     .catch(() => {});
+}
+
+// The HMI's own view of the cell (window.cdprHmi, set by main.ts): what the operator sees.
+const hmiView = (page) =>
+  page
+    .evaluate(() => {
+      const snapshot = window.cdprHmi?.state?.snapshot ?? null;
+      const session = window.cdprHmi?.state?.session ?? null;
+      return {
+        safety: snapshot?.safety?.state ?? null,
+        motion: snapshot?.motion?.state ?? null,
+        motion_error: snapshot?.motion?.error?.text ?? null,
+        position: snapshot?.pose_estimate?.position ?? null,
+        lease_held_by_you: session?.lease_held_by_you ?? false,
+        lease_text: document.querySelector('[data-testid="lease-state"]')?.textContent?.trim() ?? null,
+        motion_text: document.querySelector('[data-testid="motion-state"]')?.textContent?.trim() ?? null,
+      };
+    })
+    .catch(() => null);
+
+// Waits (bounded) until `predicate(view)` holds for the HMI's view; returns the last view and
+// whether it held. Polls at 50 ms: the conditions are set by snapshots that come at 50 Hz.
+async function waitForView(page, predicate, timeoutMs) {
+  const deadline = Date.now() + timeoutMs;
+  let view = await hmiView(page);
+  while (!(view && predicate(view)) && Date.now() < deadline) {
+    await page.waitForTimeout(50);
+    view = await hmiView(page);
+  }
+  return { view, ok: Boolean(view && predicate(view)) };
+}
+
+// [m] The displayed position stays this close for `stillMs`: the platform is still (it may sway
+// by a few millimetres after a stop).
+const STILL_DISTANCE = 0.004;
+
+// Waits (bounded) until the HMI's displayed position stays within STILL_DISTANCE for `stillMs`.
+async function waitForStill(page, stillMs, timeoutMs) {
+  const deadline = Date.now() + timeoutMs;
+  let anchor = (await hmiView(page))?.position ?? null;
+  let since = Date.now();
+  while (Date.now() < deadline) {
+    await page.waitForTimeout(50);
+    const position = (await hmiView(page))?.position ?? null;
+    if (!position || !anchor || Math.hypot(position.x - anchor.x, position.y - anchor.y, position.z - anchor.z) > STILL_DISTANCE) {
+      anchor = position;
+      since = Date.now();
+    } else if (Date.now() - since >= stillMs) {
+      return true;
+    }
+  }
+  return false;
+}
+
+// The safety panel shows the cell ready for motion (SafetyState NORMAL is OPERATIONAL in the HMI).
+async function waitForSafetyReady(page, timeoutMs) {
+  return page
+    .waitForFunction((sel) => document.querySelector(sel)?.dataset.state === "SAFETY_STATE_OPERATIONAL", testId("safety-state"), {
+      timeout: timeoutMs,
+    })
+    .then(() => true)
+    .catch(() => false);
 }
 
 async function stepRender(page, result) {
@@ -165,30 +236,61 @@ async function stepJoystick(page, result) {
     .then(() => true)
     .catch(() => false);
   if (!enabled) problems.push(`the dead-man button stays disabled for the operator (role: ${await text(page, "role")})`);
+  // An operator moves the cell once it shows ready: the trajectory refuses teleop otherwise.
+  result.ready_before = await waitForSafetyReady(page, options.timeoutMs);
+  emit("ready_shown", { shown: result.ready_before });
+  if (!result.ready_before) {
+    problems.push(`the HMI does not show the cell ready before the drag (safety: "${await text(page, "safety-state")}")`);
+  }
   await holdDeadManKey(page);
   emit("deadman_down");
   const release = await dragJoystick(page, "joystick", 0.9, 0);
   emit("drag_start", { direction: [1, 0, 0] });
-  const dragStart = Date.now();
-  await page
-    .waitForFunction((sel) => /you have control/i.test(document.querySelector(sel)?.textContent ?? ""), testId("lease-state"), {
-      timeout: Math.max(1000, options.holdMs - 500),
-    })
-    .catch(() => {});
-  result.lease_while_held = await text(page, "lease-state");
+  // The observable start of the motion: the gateway gave us the lease and cdpr-trajectory went into
+  // teleop (MotionStatus TELEOP in the snapshot).
+  // (What the page shows: "You have control" in the teleop panel and the cell in manual control.)
+  const inControl = (v) => v.lease_held_by_you && /you have control/i.test(v.lease_text ?? "") && v.motion === "MOTION_STATE_TELEOP";
+  const active = await waitForView(page, inControl, options.stopTimeoutMs);
+  emit("teleop_active", { shown: active.ok, position: active.view?.position ?? null });
+  result.lease_while_held = active.view?.lease_text ?? null;
+  result.motion_while_held = active.view?.motion_text ?? null;
   result.twist_sent = await text(page, "teleop-twist");
+  result.view_while_held = active.view;
+  const heldFrom = Date.now();
   result.screenshot_drag = await shot(page, "02-joystick-drag");
-  await page.waitForTimeout(Math.max(0, options.holdMs - (Date.now() - dragStart)));
+  await page.waitForTimeout(Math.max(0, options.holdMs - (Date.now() - heldFrom)));
+  // Let go while the cell follows the stick (a stalled page may have let the gateway's lease time
+  // out a moment ago; it takes the lease again with the next input): the release must stop a motion.
+  const moving = await waitForView(page, inControl, options.stopTimeoutMs);
+  result.view_before_release = moving.view;
   await page.keyboard.up("Space");
-  emit("deadman_up");
-  await page.waitForTimeout(options.afterMs);
+  emit("deadman_up", { teleop_shown: moving.ok });
+  // The dead-man alone must end the motion: the stick stays deflected until the HMI shows the
+  // motion over (teleop stopped, MotionStatus IDLE).
+  const releasedAt = Date.now();
+  const ended = await waitForView(page, (v) => v.motion === "MOTION_STATE_IDLE", options.stopTimeoutMs);
+  emit("motion_ended", { shown: ended.ok, motion: ended.view?.motion ?? null });
+  // Then the platform itself settles (a suspended platform sways after a stop): the displayed pose
+  // still for --after-ms, at most until --stop-timeout-ms after the release.
+  result.settled = await waitForStill(page, options.afterMs, Math.max(0, options.stopTimeoutMs - (Date.now() - releasedAt)));
+  emit("platform_still", { shown: result.settled });
   result.twist_after_release = await text(page, "teleop-twist");
+  result.view_after_release = await hmiView(page);
   await release();
   emit("drag_end");
   result.screenshot_released = await shot(page, "03-joystick-released");
   if (!/you have control/i.test(result.lease_while_held ?? "")) {
     problems.push(`the HMI did not get the teleop lease while the dead-man was held (lease text: ${result.lease_while_held})`);
   }
+  if (!active.ok) {
+    problems.push(
+      `the cell did not go into manual control while the dead-man was held (motion "${result.motion_while_held}", ` +
+        `error "${active.view?.motion_error ?? ""}", messages "${await text(page, "messages")}")`,
+    );
+  }
+  if (!ended.ok) problems.push(`the HMI did not show the motion ended after the dead-man release (motion ${ended.view?.motion})`);
+  const moved = (a, b) => (a && b ? Math.hypot(b.x - a.x, b.y - a.y, b.z - a.z) : null);
+  result.hmi_displacement_m = moved(active.view?.position, result.view_before_release?.position);
   return problems;
 }
 
@@ -196,8 +298,14 @@ async function stepEstop(page, result) {
   await waitForCellData(page);
   const button = page.locator(testId("estop"));
   const problems = [];
-  if (await button.isDisabled()) problems.push("the e-stop button is disabled");
-  await button.click({ timeout: 30_000 });
+  // The e-stop's own effect is measured from a cell that shows ready.
+  result.ready_before = await waitForSafetyReady(page, options.timeoutMs);
+  emit("ready_shown", { shown: result.ready_before });
+  if (!result.ready_before) problems.push(`the HMI does not show the cell ready before the click ("${await text(page, "safety-state")}")`);
+  if (await button.isDisabled({ timeout: options.timeoutMs })) problems.push("the e-stop button is disabled");
+  // The HMI acts on pointerdown, before click() returns: the reference time is taken before it.
+  emit("estop_pressing");
+  await button.click({ timeout: options.timeoutMs });
   emit("estop_clicked");
   result.feedback = await text(page, "estop-feedback");
   const shown = await page
@@ -211,7 +319,7 @@ async function stepEstop(page, result) {
   emit("stop_shown", { shown });
   // Causes arrive with the state; give the list a moment to fill.
   await page
-    .waitForFunction((sel) => document.querySelectorAll(`${sel} li:not(.none)`).length > 0, testId("safety-causes"), { timeout: 5000 })
+    .waitForFunction((sel) => document.querySelectorAll(`${sel} li:not(.none)`).length > 0, testId("safety-causes"), { timeout: 20_000 })
     .catch(() => {});
   result.safety_state = await page.locator(testId("safety-state")).getAttribute("data-state");
   result.safety_text = await text(page, "safety-state");
@@ -231,7 +339,7 @@ async function stepGcodeError(page, result) {
   await editor.fill(program);
   const send = page.locator(testId("program-send"));
   if (await send.isDisabled()) problems.push("'Send edited' is disabled for the operator");
-  await send.click({ timeout: 30_000 });
+  await send.click({ timeout: options.timeoutMs });
   emit("program_sent", { bytes: program.length });
   const shown = await page
     .waitForSelector(`${testId("program-error")}:not([hidden])`, { state: "visible", timeout: options.timeoutMs })
@@ -239,7 +347,7 @@ async function stepGcodeError(page, result) {
     .catch(() => false);
   await page.waitForTimeout(300);
   result.error_text = await text(page, "program-error");
-  result.error_line_mark = await page.locator(testId("program-error-line")).getAttribute("data-line", { timeout: 2000 }).catch(() => null);
+  result.error_line_mark = await page.locator(testId("program-error-line")).getAttribute("data-line", { timeout: READ_TIMEOUT_MS }).catch(() => null);
   result.status = await text(page, "program-status");
   result.motion_state = await text(page, "motion-state");
   result.screenshot = await shot(page, "05-gcode-error");
@@ -250,7 +358,7 @@ async function stepGcodeError(page, result) {
 async function stepViewer(page, result) {
   await waitForCellData(page);
   await page.waitForTimeout(500);
-  const disabled = async (id) => page.locator(testId(id)).first().isDisabled({ timeout: 2000 }).catch(() => null);
+  const disabled = async (id) => page.locator(testId(id)).first().isDisabled({ timeout: READ_TIMEOUT_MS }).catch(() => null);
   result.role = await text(page, "role");
   result.read_only_note_visible = await page.locator(testId("read-only-note")).isVisible();
   result.joystick_aria_disabled = await page.locator(testId("joystick")).getAttribute("aria-disabled");

@@ -130,6 +130,13 @@ struct DdsCellBridge::Impl {
 
   std::mutex teleop_mutex;                          // serializes teleop inputs
   std::optional<std::uint64_t> teleop_session;      // session whose TELEOP_ON was sent
+  // The TeleopCommand stream: the last sample written, repeated by the bridge thread while its
+  // dead-man is held and its HMI input is younger than options.teleop_hold (teleop_mutex).
+  cdpr_TeleopCommand teleop_last{};
+  bool teleop_repeat = false;
+  Clock::time_point teleop_input_time{};            // arrival of the HMI input of teleop_last
+  Clock::time_point teleop_write_time{};            // last write of teleop_last
+  void repeat_teleop(Clock::time_point now);
 
   // Planner.
   std::mutex plan_mutex;
@@ -174,6 +181,10 @@ DdsCellBridge::Impl::Impl(DdsBridgeOptions opts)
   if (!(options.snapshot_rate >= 1.0 && options.snapshot_rate <= 1000.0)) {
     throw std::invalid_argument("gateway DDS bridge: snapshot_rate = " + std::to_string(options.snapshot_rate) +
                                 " Hz, expected 1 to 1000 Hz");
+  }
+  if (options.teleop_hold < std::chrono::milliseconds(0) || options.teleop_hold > std::chrono::milliseconds(5000)) {
+    throw std::invalid_argument("gateway DDS bridge: teleop_hold = " + std::to_string(options.teleop_hold.count()) +
+                                " ms, expected 0 to 5000 ms (the teleop lease timeout)");
   }
   waitset.attach(host.stop_guard(), kStopToken);
   // Unique and increasing across restarts of the gateway: start from the wall clock [us].
@@ -287,6 +298,7 @@ void DdsCellBridge::Impl::run() {
     if (now < next) continue;
     next = std::max(next + period, now);
 
+    repeat_teleop(now);
     take_inputs();
     const std::int64_t last = last_drive_ns.load();
     const bool alive = last != 0 && now_ns() - last <= std::chrono::nanoseconds(options.cell_timeout).count();
@@ -449,13 +461,40 @@ CommandResult DdsCellBridge::Impl::teleop(const OperatorCommand& command, const 
   for (int i = 0; i < 6 && i < input.twist_size(); ++i) sample.twist[i] = input.dead_man() ? input.twist(i) : 0.0;
   sample.dead_man = input.dead_man();
   copy_bounded(sample.operator_id, sizeof sample.operator_id, name);
-  if (teleop_writer.write(sample) != dds::WriteResult::ok) return {CommandStatus::unavailable, "TeleopCommand write failed"};
+  if (teleop_writer.write(sample) != dds::WriteResult::ok) {
+    teleop_repeat = false;
+    return {CommandStatus::unavailable, "TeleopCommand write failed"};
+  }
+  const auto now = Clock::now();
+  teleop_last = sample;
+  teleop_repeat = sample.dead_man;
+  teleop_input_time = now;
+  teleop_write_time = now;
   if (!input.dead_man() && teleop_session) {
     teleop_session.reset();
     (void)write_motion(cdpr_MOTION_REQUEST_TELEOP_OFF, name);
     spdlog::info("gateway: teleop off for '{}'", name);
   }
   return {};
+}
+
+// The HMI streams its input at ~30 Hz from a browser main thread that also draws the 3D scene; a
+// gap there of a few frames must not read as a dead joystick to cdpr-trajectory and cdpr-safety
+// (TeleopCommand deadline 200 ms). While the dead-man is held the bridge writes the newest input
+// again every period (same seq: no new input), for at most options.teleop_hold after it arrived;
+// the gateway's lease timeout (CommandRouter, by default the same) releases a stale lease before
+// that and sends the stop. Stale input is never extended beyond teleop_hold.
+void DdsCellBridge::Impl::repeat_teleop(Clock::time_point now) {
+  const std::lock_guard lock(teleop_mutex);
+  if (!teleop_repeat) return;
+  if (now - teleop_input_time > options.teleop_hold) {
+    teleop_repeat = false;
+    spdlog::warn("gateway: no teleop input from '{}' for {} ms: TeleopCommand no longer repeated", teleop_last.operator_id,
+                 std::chrono::duration_cast<std::chrono::milliseconds>(now - teleop_input_time).count());
+    return;
+  }
+  if (now - teleop_write_time < options.teleop_repeat_period) return;
+  if (teleop_writer.write(teleop_last) == dds::WriteResult::ok) teleop_write_time = now;
 }
 
 CommandResult DdsCellBridge::Impl::magnet(const hmi::MagnetCommand& input) {

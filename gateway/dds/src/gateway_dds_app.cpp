@@ -35,6 +35,7 @@ int run_gateway_dds_app(int argc, char** argv) {
     options.service = service;
     options.snapshot_rate = gateway_options.snapshot_rate;
     options.cell_timeout = std::chrono::milliseconds(cell_timeout_ms);
+    options.teleop_hold = gateway_options.teleop_lease_timeout;
     return std::make_unique<DdsCellBridge>(std::move(options));
   };
   return gateway::run_gateway_app(argc, argv, hooks);

@@ -4,7 +4,10 @@
 //    with the true tensions; /cell/geometry comes from the cell file;
 //  - an operator's e-stop over the WebSocket appears on DDS as SafetyRequest EMERGENCY_STOP with
 //    the authenticated name;
-//  - a viewer's teleop is refused and nothing is written on TeleopCommand / MotionRequest.
+//  - a viewer's teleop is refused and nothing is written on TeleopCommand / MotionRequest;
+//  - an operator's single dead-man input (then silence) becomes TELEOP_ON and a TeleopCommand
+//    stream repeated by the gateway (same seq) until the lease times out, then one stop
+//    (dead-man released, zero twist) and nothing more.
 // There is no cdpr-estimation / cdpr-trajectory here: the test stands in for trajectory with one
 // PlatformSetpoint at the true start pose (control holds it), so the snapshot's pose comes from
 // the setpoint (pose_source SETPOINT) and is checked against the simulation truth.
@@ -13,6 +16,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -111,7 +115,7 @@ TEST(GatewayDdsBridge, SnapshotEstopAndViewerTeleopAgainstSimAndControl) {
   DdsProbe probe(env);
   auto truths = probe.reader<cdpr_SimTruth>(2048);  // deep: the truth of the snapshot's own cycle
   auto safety_requests = probe.reader<cdpr_SafetyRequest>(8);
-  auto teleop_commands = probe.reader<cdpr_TeleopCommand>(8);
+  auto teleop_commands = probe.reader<cdpr_TeleopCommand>(64);
   auto motion_requests = probe.reader<cdpr_MotionRequest>(8);
   auto setpoints = probe.writer<cdpr_PlatformSetpoint>();
 
@@ -229,6 +233,48 @@ TEST(GatewayDdsBridge, SnapshotEstopAndViewerTeleopAgainstSimAndControl) {
       << status->at("message");
   EXPECT_FALSE(teleop_commands.wait_for_data(1s)) << "a TeleopCommand was written for a viewer";
   EXPECT_FALSE(motion_requests.wait_for_data(100ms)) << "a MotionRequest was written for a viewer";
+
+  // --- operator teleop: one held input, then silence ----------------------------------------------
+  // The gateway repeats the held input (the browser's stream may stall for a few frames) for at
+  // most its lease timeout (250 ms by default), then releases the lease and sends the stop.
+  ASSERT_TRUE(op.client->advertise(4, "/operator/teleop", "cdpr.hmi.TeleopInput"));
+  ASSERT_TRUE(op.client->publish(4, gateway::testing::example_teleop(7, true)));
+  ASSERT_TRUE(motion_requests.wait_for_data(5s)) << "no MotionRequest TELEOP_ON for the operator's dead-man";
+  {
+    dds::OwnedSample<cdpr_MotionRequest> on;
+    ASSERT_GT(motion_requests.take_latest(on).count, 0U);
+    EXPECT_EQ(on->kind, cdpr_MOTION_REQUEST_TELEOP_ON);
+  }
+  std::vector<cdpr_TeleopCommand> stream;
+  const auto stream_deadline = std::chrono::steady_clock::now() + 5s;
+  while (std::chrono::steady_clock::now() < stream_deadline && (stream.empty() || stream.back().dead_man)) {
+    (void)teleop_commands.wait_for_data(200ms);
+    std::array<cdpr_TeleopCommand, 64> taken{};
+    const auto result = teleop_commands.take_all(std::span(taken));
+    stream.insert(stream.end(), taken.begin(), taken.begin() + static_cast<std::ptrdiff_t>(result.count));
+  }
+  ASSERT_FALSE(stream.empty()) << "no TeleopCommand for the operator's dead-man";
+  std::size_t held = 0;
+  for (const cdpr_TeleopCommand& c : stream) {
+    if (!c.dead_man) break;
+    ++held;
+    EXPECT_EQ(c.seq, 7U) << "a repeated TeleopCommand carries the seq of the input it repeats";
+    EXPECT_DOUBLE_EQ(c.twist[0], 0.5);
+    EXPECT_EQ(std::string(c.operator_id), "olga");
+  }
+  summary["teleop_held_samples"] = held;
+  EXPECT_GE(held, 3U) << "the held input was not repeated while the lease was valid";
+  ASSERT_FALSE(stream.back().dead_man) << "no stop after the lease timed out";
+  EXPECT_EQ(held + 1, stream.size()) << "TeleopCommand after the stop";
+  for (const double v : stream.back().twist) EXPECT_EQ(v, 0.0);
+  EXPECT_FALSE(teleop_commands.wait_for_data(500ms)) << "TeleopCommand written after the stop";
+  {
+    const auto off = motion_requests.wait_for_data(2s);
+    ASSERT_TRUE(off) << "no TELEOP_OFF after the lease timed out";
+    dds::OwnedSample<cdpr_MotionRequest> request;
+    ASSERT_GT(motion_requests.take_latest(request).count, 0U);
+    EXPECT_EQ(request->kind, cdpr_MOTION_REQUEST_TELEOP_OFF);
+  }
 
   // --- operator e-stop: SafetyRequest on DDS ------------------------------------------------------
   ASSERT_TRUE(safety_requests.wait_for_writers(1, kDiscoveryTimeout)) << "the gateway's SafetyRequest writer";

@@ -13,6 +13,7 @@ import { magnetPlacements, platformSizeFrom } from "../model/platform_layout";
 import { poseMatrix, toVector } from "../model/pose_math";
 import { colourCss } from "../model/tension";
 import { MAGNET_OFF_COLOUR, MAGNET_ON_COLOUR, SCENE_BACKGROUND, type CellScene } from "./cell_scene";
+import { renderBudget } from "./render_budget";
 
 const SVG_NS = "http://www.w3.org/2000/svg";
 const DEFAULT_CAMERA: CameraInfo = {
@@ -22,8 +23,6 @@ const DEFAULT_CAMERA: CameraInfo = {
   width: 1280,
   height: 720,
 };
-
-const CAMERA_FPS = 15;
 
 export type CameraSource = "live" | "rendered" | "none";
 
@@ -62,7 +61,7 @@ export class OnboardCameraView {
     container.appendChild(this.sourceNote);
     this.applyInfo();
     new ResizeObserver(() => this.update()).observe(container);
-    setInterval(() => this.flush(), 1000 / CAMERA_FPS);
+    setInterval(() => this.flush(), 1000 / renderBudget().cameraFps);
   }
 
   setGeometry(geometry: CellGeometry): void {
@@ -87,7 +86,7 @@ export class OnboardCameraView {
     this.snapshot = snapshot;
   }
 
-  /** Asks for a redraw; drawn at most CAMERA_FPS times a second. Called after each 3D render. */
+  /** Asks for a redraw; drawn at most renderBudget().cameraFps times a second. Called after each 3D render. */
   update(): void {
     this.pending = true;
   }

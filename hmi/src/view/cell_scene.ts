@@ -47,6 +47,7 @@ import {
   toVector,
 } from "../model/pose_math";
 import { tensionColour, tensionLevel } from "../model/tension";
+import { pixelRatioFor, renderBudget, type RenderBudget } from "./render_budget";
 
 /** Objects on this layer are seen by the 3D view only, not by the onboard camera. */
 export const PLATFORM_LAYER = 1;
@@ -62,7 +63,6 @@ const TRAIL_COLOUR = 0xe6e6e6;
 const WORKSPACE_COLOUR = 0x5a7fa8;
 const COM_COLOUR = 0xff4fd8;
 const TRAIL_LENGTH = 1500;
-const MAX_FPS = 30;
 
 interface PulleyView {
   group: Group; // at the exit point, z along the swivel axis
@@ -104,6 +104,9 @@ export class CellScene {
   private dirty = true;
   private framed = false;
   private frameRequest = 0;
+  private readonly budget: RenderBudget; // what the page can afford to draw (render_budget.ts)
+  private readonly maxFps: number; // [1/s] from the budget
+  private viewSize: [number, number] = [1, 1]; // [px] container size at the last resize
   private lastRender = -Infinity;
   private readonly resizeObserver: ResizeObserver;
   /** Called after each render with the platform pose used (for the onboard camera view). */
@@ -111,10 +114,14 @@ export class CellScene {
 
   constructor(container: HTMLElement) {
     this.container = container;
-    this.renderer = new WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
+    const budget = renderBudget();
+    this.budget = budget;
+    this.maxFps = budget.sceneFps;
+    this.renderer = new WebGLRenderer({ antialias: budget.antialias, preserveDrawingBuffer: true });
+    this.renderer.setPixelRatio(pixelRatioFor(budget, 1, 1, window.devicePixelRatio));
     this.renderer.setClearColor(SCENE_BACKGROUND);
     this.renderer.domElement.dataset.testid = "scene-canvas";
+    this.renderer.domElement.dataset.renderMode = budget.software ? "software" : "gpu";
     container.appendChild(this.renderer.domElement);
 
     this.scene.background = new Color(SCENE_BACKGROUND);
@@ -170,11 +177,13 @@ export class CellScene {
     this.resizeObserver = new ResizeObserver(() => this.resize());
     this.resizeObserver.observe(container);
     this.resize();
-    this.loop();
   }
 
+  /** Marks the scene changed; it is drawn on the next animation frame (at most maxFps a second). */
   requestRender(): void {
     this.dirty = true;
+    // Animation frames only while there is something to draw: an idle page costs nothing.
+    if (this.frameRequest === 0) this.frameRequest = requestAnimationFrame(this.loop);
   }
 
   setGeometry(geometry: CellGeometry): void {
@@ -250,6 +259,7 @@ export class CellScene {
 
   dispose(): void {
     cancelAnimationFrame(this.frameRequest);
+    this.frameRequest = 0;
     this.resizeObserver.disconnect();
     this.controls.dispose();
     this.renderer.dispose();
@@ -258,9 +268,13 @@ export class CellScene {
   // -------------------------------------------------------------------------------------------
 
   private loop = (now: number = performance.now()): void => {
-    this.frameRequest = requestAnimationFrame(this.loop);
-    // At most MAX_FPS: snapshots come at up to 100 Hz and the panel PC may render in software.
-    if (!this.dirty || now - this.lastRender < 1000 / MAX_FPS - 2) {
+    this.frameRequest = 0;
+    if (!this.dirty) {
+      return;
+    }
+    // At most maxFps: snapshots come at up to 100 Hz and the panel PC may render in software.
+    if (now - this.lastRender < 1000 / this.maxFps - 2) {
+      this.frameRequest = requestAnimationFrame(this.loop);
       return;
     }
     this.lastRender = now;
@@ -273,6 +287,8 @@ export class CellScene {
   private resize(): void {
     const width = Math.max(1, this.container.clientWidth);
     const height = Math.max(1, this.container.clientHeight);
+    this.viewSize = [width, height];
+    this.renderer.setPixelRatio(pixelRatioFor(this.budget, width, height, window.devicePixelRatio));
     this.renderer.setSize(width, height, false);
     this.renderer.domElement.style.width = "100%";
     this.renderer.domElement.style.height = "100%";
@@ -540,11 +556,10 @@ export class CellScene {
       return;
     }
     this.payloadLabel.hidden = false;
-    this.payloadLabel.textContent = payload.valid
-      ? `Payload ${payload.mass.toFixed(1)} kg`
-      : "Payload: estimating";
-    const width = this.container.clientWidth;
-    const height = this.container.clientHeight;
+    const text = payload.valid ? `Payload ${payload.mass.toFixed(1)} kg` : "Payload: estimating";
+    if (this.payloadLabel.textContent !== text) this.payloadLabel.textContent = text;
+    // The container size of the last resize: reading clientWidth here would force a layout per frame.
+    const [width, height] = this.viewSize;
     this.payloadLabel.style.transform = `translate(${((ndc.x + 1) / 2) * width + 12}px, ${((1 - ndc.y) / 2) * height - 12}px)`;
   }
 }

@@ -28,6 +28,34 @@ export function operatorControl<T extends HTMLElement>(element: T): T {
   return element;
 }
 
+// Writes that change nothing: the same text, attribute or flag written again still replaces a text
+// node or records an attribute mutation, and costs the page a style and layout pass. The views
+// refresh at the snapshot rate; they write only what changed.
+
+export function setText(element: Element, text: string): void {
+  if (element.textContent !== text) element.textContent = text;
+}
+
+export function setData(element: HTMLElement | SVGElement, key: string, value: string): void {
+  if (element.dataset[key] !== value) element.dataset[key] = value;
+}
+
+export function setAttr(element: Element, name: string, value: string): void {
+  if (element.getAttribute(name) !== value) element.setAttribute(name, value);
+}
+
+export function setHidden(element: HTMLElement, hidden: boolean): void {
+  if (element.hidden !== hidden) element.hidden = hidden;
+}
+
+export function setDisabled(element: HTMLButtonElement | HTMLInputElement | HTMLSelectElement | HTMLTextAreaElement, disabled: boolean): void {
+  if (element.disabled !== disabled) element.disabled = disabled;
+}
+
+export function setTitle(element: HTMLElement, title: string): void {
+  if (element.title !== title) element.title = title;
+}
+
 export function setEnabled(element: HTMLButtonElement | HTMLInputElement | HTMLSelectElement | HTMLTextAreaElement, enabled: boolean, why = ""): void {
   element.disabled = !enabled;
   element.title = enabled ? "" : why;

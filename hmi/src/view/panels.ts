@@ -5,7 +5,7 @@ import type { IoCommand, MagnetCommand, SafetyCommand } from "../model/messages"
 import { categoryColour, motionLabel, partEventLabel, safetyLabel, stopCategoryLabel } from "../model/labels";
 import { roleLabel } from "../model/roles";
 import { colourCss } from "../model/tension";
-import { h, operatorControl } from "./dom";
+import { h, operatorControl, setAttr, setData, setDisabled, setHidden, setText, setTitle } from "./dom";
 
 // ---------------------------------------------------------------------------------------------
 
@@ -73,21 +73,21 @@ export class StatusBar {
 
   private renderSnapshot(): void {
     const s = this.state.snapshot;
-    this.simulated.hidden = !s?.simulated;
-    const text = motionLabel(s?.motion?.state);
-    if (this.motion.textContent !== text) this.motion.textContent = text;
-    this.motion.dataset.tone = s?.motion?.state === "MOTION_STATE_ERROR" ? "alarm" : s?.motion?.state === "MOTION_STATE_IDLE" ? "idle" : "ok";
+    setHidden(this.simulated, !s?.simulated);
+    setText(this.motion, motionLabel(s?.motion?.state));
+    setData(this.motion, "state", s?.motion?.state ?? "MOTION_STATE_UNKNOWN");
+    setData(this.motion, "tone", s?.motion?.state === "MOTION_STATE_ERROR" ? "alarm" : s?.motion?.state === "MOTION_STATE_IDLE" ? "idle" : "ok");
   }
 
   private renderAge(): void {
     if (this.state.connection.phase !== "connected") {
-      this.age.hidden = true;
+      setHidden(this.age, true);
       return;
     }
     const ageS = this.state.snapshot ? (performance.now() - this.state.snapshotTimeMs) / 1000 : Infinity;
-    this.age.hidden = ageS < 1;
-    this.age.textContent = Number.isFinite(ageS) ? `No cell data for ${ageS.toFixed(0)} s` : "No cell data yet";
-    this.age.dataset.tone = "alarm";
+    setHidden(this.age, ageS < 1);
+    setText(this.age, Number.isFinite(ageS) ? `No cell data for ${ageS.toFixed(0)} s` : "No cell data yet");
+    setData(this.age, "tone", "alarm");
   }
 }
 
@@ -169,12 +169,11 @@ export class SafetyPanel {
       : !fresh
         ? "No recent data from the cell: safety state unknown"
         : label.text;
-    if (this.stateText.textContent !== text) this.stateText.textContent = text;
-    this.stateText.dataset.tone = safety ? label.tone : "alarm";
-    this.stateText.dataset.state = safety?.state ?? "SAFETY_STATE_UNKNOWN";
+    setText(this.stateText, text);
+    setData(this.stateText, "tone", safety ? label.tone : "alarm");
+    setData(this.stateText, "state", safety?.state ?? "SAFETY_STATE_UNKNOWN");
     const category = stopCategoryLabel(safety?.stop_category);
-    const categoryText = category ? `Stop type: ${category}${safety?.latched ? " · latched" : ""}` : "";
-    if (this.category.textContent !== categoryText) this.category.textContent = categoryText;
+    setText(this.category, category ? `Stop type: ${category}${safety?.latched ? " · latched" : ""}` : "");
     const causes = safety?.causes ?? [];
     const causesKey = causes.join("\n");
     if (this.causes.dataset.key !== causesKey) {
@@ -182,17 +181,17 @@ export class SafetyPanel {
       this.causes.replaceChildren(...(causes.length ? causes.map((c) => h("li", {}, c)) : [h("li", { class: "none" }, "No active causes")]));
     }
     const permissions = this.state.permissions;
-    this.estopButton.disabled = !permissions.estop && this.state.session !== null;
-    this.estopButton.title = this.estopButton.disabled ? "The emergency stop needs a login with an access token" : "Emergency stop";
+    setDisabled(this.estopButton, !permissions.estop && this.state.session !== null);
+    setTitle(this.estopButton, this.estopButton.disabled ? "The emergency stop needs a login with an access token" : "Emergency stop");
     const resetAllowed = safety?.reset_allowed ?? false;
-    this.resetButton.hidden = !permissions.reset;
-    this.resetButton.disabled = !connected || !permissions.reset || !resetAllowed;
+    setHidden(this.resetButton, !permissions.reset);
+    setDisabled(this.resetButton, !connected || !permissions.reset || !resetAllowed);
     const note = !permissions.reset
       ? "Only a maintainer can reset the safety system."
       : !resetAllowed && safety?.latched
         ? "Reset is possible once every cause has cleared."
         : "";
-    if (this.resetNote.textContent !== note) this.resetNote.textContent = note;
+    setText(this.resetNote, note);
   }
 }
 
@@ -256,19 +255,18 @@ export class IoPanel {
     for (const m of s.magnets) {
       const b = this.magnets.querySelector<HTMLButtonElement>(`[data-testid="magnet-${m.index}"]`);
       if (!b) continue;
-      b.setAttribute("aria-pressed", String(m.on));
-      const text = `Magnet ${m.index + 1}: ${m.on ? "ON" : "off"}${m.plate_attached ? ` · plate ${m.plate_id}` : ""}`;
-      if (b.textContent !== text) b.textContent = text;
+      setAttr(b, "aria-pressed", String(m.on));
+      setText(b, `Magnet ${m.index + 1}: ${m.on ? "ON" : "off"}${m.plate_attached ? ` · plate ${m.plate_id}` : ""}`);
     }
     const jet = this.io.querySelector<HTMLButtonElement>('[data-testid="io-water-jet"]');
     const tool = this.io.querySelector<HTMLButtonElement>('[data-testid="io-tool-axis"]');
     if (jet) {
-      jet.setAttribute("aria-pressed", String(s.io?.water_jet_on ?? false));
-      jet.textContent = `Water jet: ${s.io?.water_jet_on ? "ON" : "off"}`;
+      setAttr(jet, "aria-pressed", String(s.io?.water_jet_on ?? false));
+      setText(jet, `Water jet: ${s.io?.water_jet_on ? "ON" : "off"}`);
     }
     if (tool) {
-      tool.setAttribute("aria-pressed", String(s.io?.tool_axis_deployed ?? false));
-      tool.textContent = `Tool axis: ${s.io?.tool_axis_deployed ? "out" : "in"}`;
+      setAttr(tool, "aria-pressed", String(s.io?.tool_axis_deployed ?? false));
+      setText(tool, `Tool axis: ${s.io?.tool_axis_deployed ? "out" : "in"}`);
     }
     const p = s.payload;
     const text = p

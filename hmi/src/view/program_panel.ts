@@ -4,7 +4,7 @@
 import type { AppState } from "../app_state";
 import type { ProgramCommand } from "../model/messages";
 import { formatProgramError, parseProgramError, programErrorFromStatus, type ProgramErrorView } from "../model/program_error";
-import { h, operatorControl } from "./dom";
+import { h, operatorControl, setHidden, setText } from "./dom";
 
 export const BUILTIN_PROGRAMS = ["romp-test-trajectory", "rowc-test-line", "rowc-cleaning", "romp-pick-place"];
 const LINE_HEIGHT = 18; // [px] of the editor (style.css .editor)
@@ -166,9 +166,12 @@ export class ProgramPanel {
     const busy = motion?.state === "MOTION_STATE_RUNNING" || motion?.state === "MOTION_STATE_HOMING" || motion?.state === "MOTION_STATE_MOVING_TO";
     this.buttons.pause.classList.toggle("hint-active", motion?.state === "MOTION_STATE_RUNNING");
     this.buttons.resume.classList.toggle("hint-active", motion?.state === "MOTION_STATE_PAUSED");
-    this.statusLine.textContent = motion
-      ? `${motion.program_name || "no program"} · ${busy || motion.state === "MOTION_STATE_PAUSED" ? `line ${line} · ` : ""}${Math.round((motion.progress ?? 0) * 100)} % done`
-      : "No program";
+    setText(
+      this.statusLine,
+      motion
+        ? `${motion.program_name || "no program"} · ${busy || motion.state === "MOTION_STATE_PAUSED" ? `line ${line} · ` : ""}${Math.round((motion.progress ?? 0) * 100)} % done`
+        : "No program",
+    );
     if (line !== this.runningLine) {
       this.runningLine = line;
       this.renderEditor();
@@ -187,8 +190,8 @@ export class ProgramPanel {
   private renderError(): void {
     const error = this.currentError();
     const text = error ? formatProgramError(error) : "";
-    if (this.errorBox.textContent !== text) this.errorBox.textContent = text;
-    this.errorBox.hidden = !error;
+    setText(this.errorBox, text);
+    setHidden(this.errorBox, !error);
     const errorLine = error && error.line > 0 ? error.line : 0;
     if (Number(this.errorBox.dataset.line ?? 0) !== errorLine) {
       this.errorBox.dataset.line = String(errorLine);

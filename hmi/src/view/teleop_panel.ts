@@ -13,7 +13,7 @@ import {
   makeTeleopInput,
   type OperatorAxes,
 } from "../model/teleop";
-import { h, operatorControl } from "./dom";
+import { h, operatorControl, setData, setText } from "./dom";
 import { Joystick } from "./joystick";
 
 export interface TeleopSender {
@@ -172,7 +172,7 @@ export class TeleopPanel {
   /** Runs every period and on every input change; sends at most once per period while held. */
   private tick(): void {
     const pad = this.readGamepad();
-    this.gamepadText.textContent = pad.name ? pad.name.slice(0, 40) : "no gamepad";
+    setText(this.gamepadText, pad.name ? pad.name.slice(0, 40) : "no gamepad");
     const axes = combineAxes(
       { x: this.planar.x, y: this.planar.y, z: 0, yaw: 0 },
       { x: 0, y: 0, z: this.lift.y, yaw: -this.lift.x },
@@ -184,7 +184,7 @@ export class TeleopPanel {
     const blocked = session !== null && session.lease_held && !session.lease_held_by_you;
     const deadMan = this.enabled && !blocked && (this.deadManPointer || this.deadManKey || pad.deadMan);
     const input = makeTeleopInput(axes, Number(this.speed.value) / 100, deadMan, this.seq + 1);
-    this.output.textContent = input.twist.map((v) => v.toFixed(2)).join(" ");
+    setText(this.output, input.twist.map((v) => v.toFixed(2)).join(" "));
     this.element.classList.toggle("sending", deadMan);
     const now = performance.now();
     if (deadMan) {
@@ -231,11 +231,13 @@ export class TeleopPanel {
     } else if (session?.lease_held) {
       text = `Control held by ${session.lease_holder || "another operator"}`;
       tone = "warn";
-    } else if (this.state.snapshot?.teleop?.lease_held) {
+    } else if (!session && this.state.snapshot?.teleop?.lease_held) {
+      // Only without a session of our own: /gateway/session follows every lease change at once,
+      // the snapshot's lease lags it by up to a snapshot period.
       text = `Control held by ${this.state.snapshot.teleop.lease_holder || "another operator"}`;
       tone = "warn";
     }
-    this.leaseText.textContent = text;
-    this.leaseText.dataset.tone = tone;
+    setText(this.leaseText, text);
+    setData(this.leaseText, "tone", tone);
   }
 }

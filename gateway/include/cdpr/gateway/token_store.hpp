@@ -15,7 +15,8 @@ namespace cdpr::gateway {
 //
 // Format (file given by --tokens, or the CDPR_GATEWAY_TOKENS environment variable): one entry per
 // line, `role name token`, separated by spaces or tabs; entries may also be separated by ';'
-// (handy in the environment variable). Blank lines and lines starting with '#' are ignored.
+// (handy in the environment variable). Blank lines and lines starting with '#' are ignored (a
+// comment runs to the end of its line, a ';' in it starts no entry).
 //   role   viewer | operator | maintainer
 //   name   [A-Za-z0-9._@-]{1,64}, shown to other operators (lease holder, logs)
 //   token  at least 16 printable ASCII characters other than space and ';'; unique across entries

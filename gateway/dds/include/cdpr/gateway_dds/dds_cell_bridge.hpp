@@ -12,7 +12,10 @@
 //   /cell/parts     every PartEvent sample
 // HMI -> cell (submit(), any gateway thread, non-blocking: one DDS write of a keep-last writer):
 //   TeleopInput    TeleopCommand (MotionRequest TELEOP_ON before the first input of a lease,
-//                  TELEOP_OFF after the dead-man is released)
+//                  TELEOP_OFF after the dead-man is released); while the dead-man is held the
+//                  bridge thread writes the newest input again at every tick (`teleop_repeat_period`)
+//                  for at most `teleop_hold` after it arrived, so a stall of the browser shorter
+//                  than that keeps the 200 ms TeleopCommand deadline of the cell
 //   MagnetCommand  IoCommand (IO_APPLY_MAGNETS, the other magnets as last reported by IoState)
 //   ProgramCommand MotionRequest (LOAD_PROGRAM with the text, or the built-in's text; START, PAUSE,
 //                  RESUME, ABORT, HOME, MOVE_TO with [x y z roll pitch yaw])
@@ -39,6 +42,10 @@ struct DdsBridgeOptions {
   runtime::ServiceOptions service;                // cell file, --domain, --partition
   double snapshot_rate = 50.0;                    // [Hz] snapshots assembled (the gateway's fan-out rate)
   std::chrono::milliseconds cell_timeout{1000};   // no DriveState for longer: cell unavailable
+  std::chrono::milliseconds teleop_hold{250};     // dead-man input repeated for at most this long
+                                                  // (the gateway passes its teleop lease timeout)
+  std::chrono::milliseconds teleop_repeat_period{15};  // repeated at the next tick this long after
+                                                       // the last write (ticks at snapshot_rate)
   bool plan_programs = true;                      // plan loaded programs for the path preview
   std::string service_name = "gateway";           // ServiceStatus name
 };
