@@ -583,6 +583,15 @@ TEST(CellLoaderRejects, SlackAlarmAboveMinimum) {
                        {"romp.textproto: tension.slack_alarm_n = 60 is above tension.min_n = 50"});
 }
 
+TEST(CellLoaderRejects, WaterJetRampOutOfRange) {
+  expect_rowc_rejected(edit(rowc_text(), "ramp_s: 0.5", "ramp_s: -0.1"),
+                       {"rowc.textproto: water_jet.ramp_s = -0.1", "expected"});
+}
+
+TEST(CellLoader, WaterJetRampOfRowc) {
+  EXPECT_DOUBLE_EQ(load_cell(cell_file("rowc")).water_jet.ramp, 0.5);  // [s]
+}
+
 TEST(CellLoaderRejects, SmlGainsOutOfOrder) {
   expect_romp_rejected(edit(romp_text(), "k2: 2 ", "k2: 5 "),
                        {"romp.textproto: control.sml.k1 = 4 is not above control.sml.k2 = 5, "

@@ -4,7 +4,7 @@
 # runs in its own process (gtest_discover_tests) with its own domain and partition, so ctest -j is safe;
 # the tests that run several cell processes share the lock cell_stack so that on a small machine two
 # whole cells never compete for the cores (ctest still runs unit tests beside them).
-if(NOT TARGET cdpr::runtime_launch OR NOT TARGET cdpr::sim_service)
+if(NOT TARGET cdpr::runtime_launch OR NOT TARGET cdpr::sim_service OR NOT TARGET cdpr::trajectory_service)
   return()
 endif()
 
@@ -13,7 +13,8 @@ add_subdirectory(support)
 file(GLOB integration_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 if(integration_test_sources)
   cdpr_executable(integration_tests SOURCES ${integration_test_sources}
-                  DEPS cdpr_integration_support cdpr::sim_service cdpr::core cdpr_test_support GTest::gtest_main)
+                  DEPS cdpr_integration_support cdpr::sim_service cdpr::trajectory_service cdpr::core cdpr_test_support
+                       GTest::gtest_main)
   # The service executables the tests start (those that exist in this tree).
   foreach(service cdpr-sim cdpr-control cdpr-trajectory cdpr-estimation cdpr-safety cdpr-launch cdpr-gateway cdpr)
     if(TARGET ${service})

@@ -10,6 +10,7 @@
 
 #include "cdpr/estimation/forward_kinematics.hpp"
 #include "cdpr/model/pose.hpp"
+#include "cdpr/model/water_jet_ramp.hpp"
 #include "cdpr/model/winch_kinematics.hpp"
 #include "cdpr/runtime/config/calibration_file.hpp"
 #include "cdpr/runtime/config/cell_loader.hpp"
@@ -27,6 +28,7 @@ namespace {
 constexpr dds::WaitSet::Token kStateToken = 1;
 constexpr dds::WaitSet::Token kStopToken = 2;
 constexpr std::uint64_t kSetpointStaleCycles = 5;  // architecture.md: PlatformSetpoint deadline
+constexpr std::uint64_t kStartTensionWaitCycles = 50;  // [cycles] ROMP: 100 ms for the first CableTension
 
 Architecture parse_architecture(const std::string& text) {
   if (text == "PC1") return Architecture::kPC1;
@@ -109,6 +111,7 @@ struct ControlService::Impl {
   void on_state(const cdpr_DriveState& state);
   void take_side_topics();
   void start_from(const cdpr_DriveState& state);
+  bool ready_to_start(const cdpr_DriveState& state);
   void publish_status(const ControlOutput& out, std::int64_t compute_ns);
 
   ControlServiceOptions options;
@@ -141,6 +144,9 @@ struct ControlService::Impl {
 
   // Loop state.
   bool started = false;
+  std::uint64_t start_wait_cycles = 0;  // cycles waited for the first CableTension before a start
+  bool jet_on = false;                  // IoState: the water jet is on
+  WaterJetRamp jet_ramp;                // its reaction [N, N·m] (cell.water_jet.ramp)
   bool stale_reported = false;
   Pose hold_pose;
   ControlInput input;
@@ -173,6 +179,7 @@ ControlService::Impl::Impl(ControlServiceOptions opts)
       period_s(1.0 / cell.control.rate) {
   waitset.attach(state_reader, kStateToken);
   waitset.attach(host.stop_guard(), kStopToken);
+  jet_ramp = WaterJetRamp(cell.water_jet);
   if (options.known_mass) {
     MassProperties body = cell.platform;
     body.inertia_at_com *= *options.known_mass / body.mass;
@@ -202,11 +209,30 @@ void ControlService::Impl::take_side_topics() {
     have_payload = true;
   }
   if (safety_reader.take_latest(safety).count > 0) have_safety = true;
-  // The water jet's reaction is a known external wrench while the jet is on (ROWC).
+  // The water jet's reaction is a known external wrench while the jet is on (ROWC), building up
+  // and decaying as in the plant (water_jet_ramp.hpp; advanced once per cycle in on_state).
   cdpr_IoState io{};
-  if (io_reader.take_latest(io).count > 0) {
-    input.external_wrench = io.water_jet_on && cell.water_jet.present ? cell.water_jet.reaction : Wrench::Zero();
+  if (io_reader.take_latest(io).count > 0) jet_on = io.water_jet_on && cell.water_jet.present;
+}
+
+// With force sensors the start pose is the forward kinematics with the elastic correction: ROMP's
+// cables stretch by up to ~45 mm under the platform's weight, and a start without the tensions
+// would hold a pose that far above the platform (a jump, then seconds of ringing on the elastic
+// cables). The first CableTension may arrive a few cycles after the first DriveState (discovery):
+// the start waits for it, at most kStartTensionWaitCycles, then starts without the correction.
+bool ControlService::Impl::ready_to_start(const cdpr_DriveState& s) {
+  if (!cell.force_sensors.present) return true;
+  const bool fresh = have_tension && s.cycle >= tension.cycle && s.cycle - tension.cycle <= kSetpointStaleCycles;
+  if (fresh) {
+    start_wait_cycles = 0;
+    return true;
   }
+  if (++start_wait_cycles <= kStartTensionWaitCycles) return false;
+  spdlog::warn("control: no CableTension within {} cycles of the first DriveState: starting without the elastic "
+               "correction of the start pose",
+               kStartTensionWaitCycles);
+  start_wait_cycles = 0;
+  return true;
 }
 
 void ControlService::Impl::start_from(const cdpr_DriveState& s) {
@@ -261,7 +287,16 @@ void ControlService::Impl::on_state(const cdpr_DriveState& s) {
     started = false;
     return;
   }
+  if (!started && !ready_to_start(s)) {
+    // Drives stay disabled (braked) until the start: nothing moves meanwhile.
+    command.cycle = s.cycle;
+    command.enable = false;
+    for (double& tau : command.torque) tau = 0.0;
+    (void)command_writer.write(command);
+    return;
+  }
   if (!started) start_from(s);
+  input.external_wrench = jet_ramp.update(jet_on, period_s);
 
   input.cycle = s.cycle;
   input.q = Eigen::Map<const CableVector>(s.q);

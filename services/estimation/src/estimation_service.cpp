@@ -221,6 +221,7 @@ struct EstimationService::Impl {
   Twist pose_twist = Twist::Zero();            // [m/s, rad/s] vertical velocity of the FK pose, rest 0
   Twist pose_acceleration = Twist::Zero();     // [m/s^2, rad/s^2] vertical acceleration of the FK pose, rest 0
   bool had_issue = true;  // restart the tension filter when the inputs come back
+  bool had_tensions = false;  // usable force-sensor tensions seen (the elastic correction applied)
   cdpr_PayloadEstimate payload_msg{};
   cdpr_PoseEstimate pose_msg{};
 
@@ -420,6 +421,14 @@ void EstimationService::Impl::on_state(const cdpr_DriveState& s) {
       fk_has_solution = false;  // next solve starts from the setpoint
     }
   }
+  // With force sensors the pose is valid only once it has had the elastic correction: until the
+  // first usable CableTension (discovery at the start) the uncorrected pose of ROMP is up to ~45 mm
+  // above the platform, and its jump onto the corrected one would read as a 2 m/s motion to
+  // cdpr-safety's speed check.
+  if (sensors_ok) had_tensions = true;
+  if (cell.force_sensors.present && !had_tensions && failure == cdpr_POSE_FAILURE_NONE) {
+    failure = cdpr_POSE_FAILURE_NO_INPUT;
+  }
   const bool pose_valid = failure == cdpr_POSE_FAILURE_NONE;
   if (failure != last_failure) {
     if (pose_valid) {
@@ -427,7 +436,10 @@ void EstimationService::Impl::on_state(const cdpr_DriveState& s) {
                    fk_out.residual);
     } else {
       spdlog::warn("estimation: forward kinematics not valid at cycle {}: {} (residual {:.2e} m)", s.cycle,
-                   encoder_fault ? "encoder fault" : to_string(fk_out.status), fk_out.residual);
+                   encoder_fault                                   ? "encoder fault"
+                   : cell.force_sensors.present && !had_tensions ? "no force-sensor tensions yet (elastic correction)"
+                                                                  : to_string(fk_out.status),
+                   fk_out.residual);
     }
     last_failure = failure;
   }

@@ -377,6 +377,7 @@ int run_cell(const LaunchOptions& options) {
       }
     }
     const double wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    recorder.mark_window_end();  // the figures are the run's, not those of the shutdown's STO
     spdlog::info("deploy/run: {}; stopping the services", end_reason);
 
     // 6. Stop and report.

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <optional>
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -313,6 +314,7 @@ struct RunRecorder::Impl {
   std::uint64_t last_cycle{0};
   bool drive_seen{false};
   std::uint64_t window_start{0};
+  std::optional<std::uint64_t> window_end;  // mark_window_end(); none: the last recorded cycle
 
   std::atomic<std::uint64_t> request_counter{static_cast<std::uint64_t>(
       std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count())};
@@ -378,6 +380,12 @@ void RunRecorder::note_event(const std::string& kind, const std::string& text) {
 void RunRecorder::mark_window_start() {
   std::lock_guard lock(impl_->mutex);
   impl_->window_start = impl_->last_cycle;
+  impl_->window_end.reset();
+}
+
+void RunRecorder::mark_window_end() {
+  std::lock_guard lock(impl_->mutex);
+  impl_->window_end = impl_->last_cycle;
 }
 
 nlohmann::json RunRecorder::make_report(bool completed, double wall_seconds) const {
@@ -386,11 +394,13 @@ nlohmann::json RunRecorder::make_report(bool completed, double wall_seconds) con
   const double rate = d.cell.control.rate;
   constexpr double kDeg = 180.0 / std::numbers::pi;
 
-  // The window: [window_start, last truth cycle]; the error statistics use its second half.
-  // Statistics over what the bounded logs still hold; drive time over the whole run.
+  // The window: [window_start, window_end or the last truth cycle]; the error statistics use its
+  // second half. Statistics over what the bounded logs still hold; drive time over the whole run.
   const std::uint64_t stats_start = std::max(d.window_start, d.trimmed_before);
   std::uint64_t end_cycle = stats_start;
   for (const TruthSample& s : d.truth_log) end_cycle = std::max(end_cycle, s.cycle);
+  if (d.window_end) end_cycle = std::clamp(*d.window_end, stats_start, end_cycle);
+  const auto in_window = [&](std::uint64_t cycle) { return cycle >= stats_start && cycle <= end_cycle; };
   const std::uint64_t half = stats_start + (end_cycle - stats_start) / 2;
 
   nlohmann::json report;
@@ -407,7 +417,7 @@ nlohmann::json RunRecorder::make_report(bool completed, double wall_seconds) con
   std::size_t joint_count = 0;
   std::vector<double> compute_us;
   for (const ControlSample& s : d.control_log) {
-    if (s.cycle < stats_start) continue;
+    if (!in_window(s.cycle)) continue;
     compute_us.push_back(static_cast<double>(s.compute_ns) * 1e-3);
     if (s.cycle < half) continue;
     ++joint_count;
@@ -434,7 +444,7 @@ nlohmann::json RunRecorder::make_report(bool completed, double wall_seconds) con
   double truth_mass_sum = 0.0;
   std::size_t truth_mass_count = 0;
   for (const TruthSample& s : d.truth_log) {
-    if (s.cycle < stats_start) continue;
+    if (!in_window(s.cycle)) continue;
     for (int c = 0; c < 8; ++c) {
       t_min[c] = std::min(t_min[c], s.tension[c]);
       t_max[c] = std::max(t_max[c], s.tension[c]);
@@ -474,7 +484,7 @@ nlohmann::json RunRecorder::make_report(bool completed, double wall_seconds) con
   std::array<double, 3> com_sum{};
   std::size_t m_count = 0;
   for (const PayloadSample& s : d.payload_log) {
-    if (s.cycle < half || !s.valid) continue;
+    if (s.cycle < half || s.cycle > end_cycle || !s.valid) continue;
     ++m_count;
     m_sum += s.mass;
     m_sq += s.mass * s.mass;

@@ -1,5 +1,6 @@
 #include "cdpr/trajectory_service/part_tracker.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -18,8 +19,24 @@ PartTracker::PartTracker(const CellModel& cell, double rate_hz, Options options)
     : cell_(&cell), rate_(rate_hz), options_(options) {}
 
 void PartTracker::on_payload(const PayloadSample& sample) {
+  const std::optional<PayloadSample> previous = latest_;
   latest_ = sample;
-  if (!holding_) before_ = sample;
+  if (!holding_) {
+    before_ = sample;
+    return;
+  }
+  if (!current_ || settled_) return;
+  const auto settle = static_cast<std::uint64_t>(std::llround(options_.settle * rate_));
+  if (sample.cycle < current_->cycle + settle) return;
+  // A run of valid estimates within the band; a gap (invalid estimates between) restarts it.
+  const double band = std::max(options_.min_stable_band, options_.stable_band * std::abs(sample.mass));
+  const bool contiguous = previous && sample.cycle <= previous->cycle + kMaxGapCycles;
+  if (!run_start_ || !contiguous || std::abs(sample.mass - run_start_->mass) > band) {
+    run_start_ = sample;
+    return;
+  }
+  const auto stable = static_cast<std::uint64_t>(std::llround(options_.stable_time * rate_));
+  if (sample.cycle >= run_start_->cycle + stable) settled_ = true;
 }
 
 void PartTracker::start_pick(std::uint64_t cycle, std::int64_t stamp_ns, const Pose& pose, int line) {
@@ -41,6 +58,8 @@ void PartTracker::start_pick(std::uint64_t cycle, std::int64_t stamp_ns, const P
   }
   current_ = std::move(r);
   pick_published_ = false;
+  run_start_.reset();
+  settled_ = false;
 }
 
 void PartTracker::estimate(PartRecord& record) const {
@@ -49,15 +68,14 @@ void PartTracker::estimate(PartRecord& record) const {
   if (!(m > 0.0) || !std::isfinite(m)) return;
   record.mass = m;
   record.mass_estimated = true;
+  record.mass_settled = settled_;
   record.center_of_mass = (latest_->mass * latest_->center_of_mass - before_->mass * before_->center_of_mass) / m;
 }
 
 std::optional<PartRecord> PartTracker::poll_pick(std::uint64_t cycle) {
   if (pick_published_ || !current_) return std::nullopt;
-  const auto settle = static_cast<std::uint64_t>(std::llround(options_.settle * rate_));
   const auto timeout = static_cast<std::uint64_t>(std::llround(options_.timeout * rate_));
-  const bool settled = latest_ && latest_->cycle >= current_->cycle + settle;
-  if (!settled && cycle < current_->cycle + timeout) return std::nullopt;
+  if (!settled_ && cycle < current_->cycle + timeout) return std::nullopt;
   estimate(*current_);
   pick_published_ = true;
   return current_;

@@ -951,6 +951,7 @@ void TrajectoryService::Impl::write_part(const PartRecord& r) {
     j["category"] = r.category;
     j["mass_kg"] = r.mass;
     j["mass_estimated"] = r.mass_estimated;
+    j["mass_settled"] = r.mass_settled;
     j["center_of_mass_m"] = {r.center_of_mass.x(), r.center_of_mass.y(), r.center_of_mass.z()};
     j["pick_pose"] = pose_json(r.pick_pose);
     j["place_pose"] = r.place_pose ? pose_json(*r.place_pose) : nlohmann::json(nullptr);

@@ -32,11 +32,11 @@ struct Detector {
 
 TEST(CableFailureDetector, DefaultsFromTheCell) {
   const CableFailureOptions romp = CableFailureOptions::from_cell(test::cell("romp"));
-  EXPECT_DOUBLE_EQ(romp.threshold, 50.0);
+  EXPECT_DOUBLE_EQ(romp.threshold, 25.0);  // the slack alarm
   EXPECT_DOUBLE_EQ(romp.min_reference, 100.0);
   EXPECT_DOUBLE_EQ(romp.drop_fraction, 0.5);
   EXPECT_DOUBLE_EQ(romp.window, 0.02);
-  EXPECT_DOUBLE_EQ(CableFailureOptions::from_cell(test::cell("rowc")).threshold, 10.0);
+  EXPECT_DOUBLE_EQ(CableFailureOptions::from_cell(test::cell("rowc")).threshold, 5.0);
 }
 
 TEST(CableFailureDetector, SuddenLossIsDetectedOnTheRightCable) {
@@ -51,7 +51,7 @@ TEST(CableFailureDetector, SuddenLossIsDetectedOnTheRightCable) {
   t(5) = 0.6 * t0;
   EXPECT_FALSE(d.feed(t).failed[5]);
   t(5) = 0.2 * t0;
-  EXPECT_FALSE(d.feed(t).failed[5]);  // 100 N: still above the 50 N threshold
+  EXPECT_FALSE(d.feed(t).failed[5]);  // 100 N: still above the 25 N threshold
   t(5) = 2.0;
   const CableFailureResult r = d.feed(t);
   EXPECT_TRUE(r.failed[5]);
@@ -107,6 +107,35 @@ TEST(CableFailureDetector, TheSameLossOver200msIsNotSudden) {
   for (int k = 1; k <= 8; ++k) {
     t(2) = t0 * (1.0 - k / 8.0);
     failed = failed || fast.feed(t).failed[2];
+  }
+  EXPECT_TRUE(failed);
+}
+
+// The pick of M2 on ROMP (off-axis centre of mass): cable 4 from 152 N to 47 N within 20 ms. A
+// sudden loss of 69 %, but the cable stays taut (above the 25 N slack alarm): no failure.
+TEST(CableFailureDetector, SuddenRedistributionThatLeavesTheCableTautIsNotAFailure) {
+  const CellModel& cell = test::cell("romp");
+  Detector d(cell);
+  CableVector t = cell.calibration_tensions;
+  t(4) = 152.0;
+  for (int k = 0; k < 20; ++k) {
+    ASSERT_FALSE(d.feed(t).failed[4]);
+  }
+  for (int k = 1; k <= 10; ++k) {  // 20 ms
+    t(4) = 152.0 - (152.0 - 47.0) * k / 10.0;
+    ASSERT_FALSE(d.feed(t).failed[4]) << k;
+  }
+  for (int k = 0; k < 50; ++k) {
+    ASSERT_FALSE(d.feed(t).failed[4]);
+  }
+  // The same fall within 20 ms into slack (3 N) is a failure.
+  Detector broken(cell);
+  t(4) = 152.0;
+  for (int k = 0; k < 20; ++k) (void)broken.feed(t);
+  bool failed = false;
+  for (int k = 1; k <= 10; ++k) {
+    t(4) = 152.0 - (152.0 - 3.0) * k / 10.0;
+    failed = failed || broken.feed(t).failed[4];
   }
   EXPECT_TRUE(failed);
 }

@@ -72,6 +72,7 @@ ControlCycle::ControlCycle(const CellModel& cell, const ControlCycleOptions& opt
     }
     rho_(i) = d.length_per_radian();
     torque_limit_(i) = d.torque_limit;
+    inertia_q_(i) = d.inertia;
   }
   t_min_.setConstant(cell_.tension.min);
   t_max_.setConstant(cell_.tension.max);
@@ -194,6 +195,7 @@ ControlStatus ControlCycle::prepare(const ControlInput& in, ControlOutput& out) 
   out.tau_da.setZero();
   out.tau_fc.setZero();
   out.tau_tension.setZero();
+  out.tau_inertia.setZero();
   out.t_null.setZero();
   out.wrench_controller.setZero();
   out.wrench_total.setZero();
@@ -350,7 +352,8 @@ ControlStatus ControlCycle::update(const ControlInput& in, ControlOutput& out) {
       out.t_null.setZero();
     }
     out.tau_tension = rho_.cwiseProduct((out.t_desired + out.t_null).cwiseMax(t_lo).cwiseMin(t_hi));
-    out.tau_unlimited = out.tau_tension + out.tau_fc;
+    out.tau_inertia = inertia_q_.cwiseProduct(out.qddot_d);
+    out.tau_unlimited = out.tau_tension + out.tau_fc + out.tau_inertia;
   } else {
     out.tau_unlimited = out.tau_c + out.tau_da + out.tau_fc;
   }

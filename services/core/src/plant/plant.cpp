@@ -214,6 +214,7 @@ void Plant::reset(const PlantInitialState& initial) {
   push_start_ = 0.0;
   push_ = PushFault{};
   jet_.setZero();
+  jet_ramp_ = WaterJetRamp(cell_.water_jet);
   tau_.setZero();
   magnets_hold_ = true;
   magnets_on_ = MagnetFlags{};
@@ -584,7 +585,7 @@ StepResult Plant::step(const PlantInput& input, PlantOutput& output) {
     }
   }
   // Peripherals and faults.
-  jet_ = (cell_.water_jet.present && input.io.water_jet) ? cell_.water_jet.reaction : Wrench::Zero();
+  jet_ = jet_ramp_.update(cell_.water_jet.present && input.io.water_jet, period_);
   if (input.faults.push.active && !push_was_active_) {
     push_start_ = time_;
   }

@@ -9,7 +9,10 @@ namespace cdpr {
 
 CableFailureOptions CableFailureOptions::from_cell(const CellModel& cell) {
   CableFailureOptions o;
-  o.threshold = cell.tension.min;
+  // A failed cable ends slack: below the slack alarm (t_min where the cell sets none). A
+  // redistribution that leaves a cable between the slack alarm and t_min (a pick with an off-axis
+  // centre of mass) is not a failure.
+  o.threshold = cell.tension.slack_alarm > 0.0 ? cell.tension.slack_alarm : cell.tension.min;
   o.min_reference = 2.0 * cell.tension.min;
   return o;
 }

@@ -629,6 +629,7 @@ class CellBuilder {
         jet.pressure =
             check_.number("pressure_pa", m.has_pressure_pa(), m.pressure_pa(), Range::positive());
         jet.reaction = check_.wrench("reaction", m.has_reaction(), m.reaction());
+        jet.ramp = check_.optional_number("ramp_s", m.has_ramp_s(), m.ramp_s(), Range::closed(0.0, 10.0)).value_or(0.0);
       }
     }
     if (check_.require("tool_axis", file_.has_tool_axis())) {

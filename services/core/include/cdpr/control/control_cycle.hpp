@@ -24,9 +24,15 @@
 //         q_d += delta_q_t = clamp(k_t (t_d - t), +-limit) (outer tension loop on the filtered
 //         measured tensions; k_t = control.tension_loop_gain, limit = control.tension_loop_limit)
 //   TC2   w_c = W (N/r_w) tau_c, w = I_p vdot_d + C v_d - w_g - w_e + w_c, t_d = TDA(w),
-//         tau = tau_tension + tau_fc with tau_tension = (r_w/N) clamp(t_d + t_null, t_min, t_max)
+//         tau = tau_tension + tau_fc + tau_J with tau_tension = (r_w/N) clamp(t_d + t_null, t_min,
+//         t_max) and tau_J = I_q qddot_d, the motor inertia of the desired joint acceleration
 //         (tau_c enters through w_c; its null-space part t_null below).
-//         Two additions to control.md's TC2, both needed for the internal-tension modes (the 2
+//         tau_J is an addition to control.md's TC2: the torque that reaches the cable is tau minus
+//         the winch's inertia and friction, and TC2 is there to deliver t_d in [t_min, t_max].
+//         Without it ROWC's winches (I_q 5e-4 kg m^2, r_w/N 8 mm) take up to I_q a / rho^2 = 3.9 N
+//         of cable tension per 0.5 m/s^2 of cable acceleration (closed loop with the plant, a
+//         0.5 m move at the machine limits: lowest true tension 19.1 N without, 21.5 N with it).
+//         Two more additions, both needed for the internal-tension modes (the 2
 //         directions of null(W) that no platform wrench sees; measured on ROWC, see
 //         control_cycle_closed_loop_test):
 //          - q_d += delta_q_E(t_d): the elastic elongation (l_d + L_WA)(t_d - t_cal)/(E S) of the
@@ -159,6 +165,7 @@ struct ControlOutput {
   CableVector tau_da = CableVector::Zero();      // dynamic feedforward (TC1: (r_w/N) t_d)
   CableVector tau_fc = CableVector::Zero();      // friction compensation
   CableVector tau_tension = CableVector::Zero(); // TC2: (r_w/N) clamp(t_d + t_null, t_min, t_max)
+  CableVector tau_inertia = CableVector::Zero(); // TC2: I_q qddot_d, the winches' inertia
   CableVector t_null = CableVector::Zero();      // [N] TC2: null-space part of (N/r_w) tau_c
   CableVector tau_unlimited = CableVector::Zero();  // sum of the terms of the architecture
   CableVector tau = CableVector::Zero();         // sent to the drives, after the torque limits
@@ -222,6 +229,7 @@ class ControlCycle {
   double period_ = 0.002;      // [s]
   CableVector home_lengths_;   // [m]
   CableVector rho_;            // [m/rad] r_w / N
+  CableVector inertia_q_;      // [kg·m^2] I_q of the drives, motor side
   CableVector torque_limit_;   // [N·m]
   CableVector t_min_, t_max_;  // [N]
   CableVector t_min_margin_, t_max_margin_;  // [N] TC1/TC2 bounds with the friction margin

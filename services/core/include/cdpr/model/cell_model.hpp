@@ -156,6 +156,7 @@ struct WaterJet {
   bool present = false;
   double pressure = 0.0;                  // [Pa]
   Wrench reaction = Wrench::Zero();       // [N, N·m] on the platform at P in F_b while on
+  double ramp = 0.0;                      // [s] linear build-up after on / decay after off; 0: step
   int output = -1;                        // digital output index (M62-M65 P), -1 = none
 };
 

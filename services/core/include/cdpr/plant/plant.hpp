@@ -52,6 +52,7 @@
 #include "cdpr/model/cable_geometry.hpp"
 #include "cdpr/model/cell_model.hpp"
 #include "cdpr/model/platform_dynamics.hpp"
+#include "cdpr/model/water_jet_ramp.hpp"
 #include "cdpr/plant/plant_io.hpp"
 #include "cdpr/plant/static_equilibrium.hpp"
 
@@ -254,7 +255,8 @@ class Plant {
   // Per-period commands (held over the substeps).
   CableVector tau_ = CableVector::Zero();        // [N·m] produced torque
   CableFlags saturated_{};
-  Wrench jet_ = Wrench::Zero();                  // [N, N·m]
+  Wrench jet_ = Wrench::Zero();                  // [N, N·m] the jet's reaction of this period
+  WaterJetRamp jet_ramp_;                        // build-up / decay (cell.water_jet.ramp)
   PushFault push_;
   bool magnets_hold_ = true;                     // false while the plate-drop fault is set
   MagnetFlags magnets_on_{};

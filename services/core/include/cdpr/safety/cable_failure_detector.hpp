@@ -8,8 +8,10 @@
 // i.e. it lost more than drop_fraction of its recent tension within `window` and ended below
 // `threshold`. Defaults (from_cell): drop_fraction 0.5, window 20 ms (10 cycles at 500 Hz: a
 // breaking cable unloads within a few ms, while a controlled motion changes a tension by a few
-// percent in 20 ms), threshold = the cell's planning minimum tension t_min (ROMP 50 N, ROWC 10 N),
-// min_reference = 2 t_min (no detection on a cable that was barely loaded). A slow decrease to
+// percent in 20 ms), threshold = the cell's slack alarm (ROMP 25 N, ROWC 5 N; t_min where the
+// cell has none): a failed cable ends slack, whereas a pick of an off-axis plate may move a cable
+// from 150 N to 47 N within 20 ms and leave it taut; min_reference = 2 t_min (no detection on a
+// cable that was barely loaded). A slow decrease to
 // zero never trips it (it trips the slack alarm instead): a linear fall to zero over T trips
 // only if t0 * window / T >= min_reference, i.e. the fall must be faster than
 // min_reference / window (ROMP defaults: 5 kN/s; 513 N to zero within about 100 ms).
@@ -30,7 +32,8 @@ struct CableFailureOptions {
   double window = 0.02;        // [s] within this time
   double threshold = 0.0;      // [N] ending below this tension
   double min_reference = 0.0;  // [N] recent tension at least this
-  // Defaults above with threshold = cell.tension.min and min_reference = 2 cell.tension.min.
+  // Defaults above with threshold = cell.tension.slack_alarm (cell.tension.min without one) and
+  // min_reference = 2 cell.tension.min.
   [[nodiscard]] static CableFailureOptions from_cell(const CellModel& cell);
 };
 

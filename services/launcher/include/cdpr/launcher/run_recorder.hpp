@@ -77,8 +77,11 @@ class RunRecorder {
   // Adds an event of the launcher itself to the report (kind "launcher").
   void note_event(const std::string& kind, const std::string& text);
 
-  // Restarts the statistics window at the current cycle (the report covers [mark, end]).
+  // Restarts the statistics window at the current cycle (the report covers [start mark, end mark]).
   void mark_window_start();
+  // Ends the statistics window at the current cycle: what follows (the services being stopped,
+  // their STO) is not part of the run's figures. Without it the window ends with the recording.
+  void mark_window_end();
   // Stops recording (joins the thread). Idempotent.
   void stop();
 

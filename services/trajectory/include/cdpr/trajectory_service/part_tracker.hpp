@@ -3,8 +3,11 @@
 // a pick is the rising edge of "any magnet holding", a place the falling edge while the magnets
 // are commanded off, a drop the falling edge while a magnet is still commanded on. The plate is the
 // cell plate whose top-face centre is nearest (in x, y) to the platform at the pick; the mass and
-// centre of mass are those of the change of PayloadEstimate across the pick (the first valid
-// estimate at least `settle` after the pick, or the last one at the timeout).
+// centre of mass are those of the change of PayloadEstimate across the pick: from the last valid
+// estimate before the pick to the first settled one after it, i.e. once the valid estimates (from
+// `settle` after the pick on) have stayed within `stable_band` of each other for `stable_time`
+// (the lift's inertial forces and the filter's transient gone: a snapshot during the lift read
+// 214 kg for a 122 kg plate), or the last one at the timeout (then flagged as not settled).
 // Pure logic (no DDS, no I/O); called on events, never per cycle with allocation.
 
 #include <cstdint>
@@ -27,6 +30,7 @@ struct PartRecord {
   std::string category;
   double mass = 0.0;              // [kg] estimated plate mass (0 when no estimate)
   bool mass_estimated = false;    // a PayloadEstimate change gave the mass
+  bool mass_settled = false;      // ... from settled estimates (false: the last one at the timeout)
   Vec3 center_of_mass = Vec3::Zero();  // [m] plate centre of mass in F_p
   Pose pick_pose;
   std::optional<Pose> place_pose;
@@ -42,8 +46,11 @@ struct PayloadSample {
 class PartTracker {
  public:
   struct Options {
-    double settle = 0.5;   // [s] after the pick before the estimate is used
-    double timeout = 5.0;  // [s] after the pick: publish with what is known
+    double settle = 0.5;        // [s] after the pick before the estimate is used
+    double stable_time = 0.3;   // [s] the valid estimates within stable_band for this long
+    double stable_band = 0.01;  // [-] of the total mass (at least min_stable_band)
+    double min_stable_band = 3.0;  // [kg] (force-sensor noise: the ROMP estimate's std is ~1 kg)
+    double timeout = 8.0;       // [s] after the pick: publish with what is known
   };
   PartTracker(const CellModel& cell, double rate_hz, Options options);
   explicit PartTracker(const CellModel& cell, double rate_hz) : PartTracker(cell, rate_hz, Options{}) {}
@@ -77,10 +84,13 @@ class PartTracker {
 
   const CellModel* cell_;
   double rate_;
+  static constexpr std::uint64_t kMaxGapCycles = 5;  // [cycles] between valid estimates of one run
   Options options_;
   bool holding_ = false;
   std::optional<PayloadSample> before_;  // last valid estimate while nothing was held
   std::optional<PayloadSample> latest_;  // last valid estimate
+  std::optional<PayloadSample> run_start_;  // first estimate of the current run within the band
+  bool settled_ = false;                 // the current pick's estimate has settled
   std::optional<PartRecord> current_;    // the part on the magnets
   bool pick_published_ = true;
   std::uint64_t next_id_ = 1;
