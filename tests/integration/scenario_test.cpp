@@ -17,6 +17,8 @@
 #include "cdpr/integration/launcher_process.hpp"
 #include "cdpr/integration/test_environment.hpp"
 #include "cdpr/integration/test_summary.hpp"
+#include "cdpr/model/cell_model.hpp"
+#include "cdpr/test/test_cells.hpp"
 
 namespace cdpr::integration {
 namespace {
@@ -110,10 +112,7 @@ TEST(Scenarios, PceKeepsThePlatformHeightAcrossLoadsPc2PlusSinks) {
 // Joint errors of the PD family (reference-results.md): PC1-PD's static error grows with the load;
 // PC2 (platform mass only) removes part of it; PC3-PD (estimated mass) is the most accurate PD
 // variant. Largest motor error over the second half of the test trajectory [deg].
-// Disabled: PC1-PD with MP+M2 was stopped by cdpr-safety 22 ms after the start ("Platform speed
-// 2.04 m/s (measured)"): the speed from finite differences of PoseEstimate jumps while the first
-// estimates converge; the speed check needs a debounce or a settled estimate first.
-TEST(Scenarios, DISABLED_JointErrorsOfThePdFamilyFollowTheSeed) {
+TEST(Scenarios, JointErrorsOfThePdFamilyFollowTheSeed) {
   TestEnvironment env("romp");
   TestSummary summary;
   std::map<std::string, double> max_deg;
@@ -134,13 +133,11 @@ TEST(Scenarios, DISABLED_JointErrorsOfThePdFamilyFollowTheSeed) {
   EXPECT_LT(max_deg["PC3-PD-MPM2"], max_deg["PC2-PD-MPM2"]) << "PC3-PD is the most accurate PD variant";
 }
 
-// Pick and place with PC3 (issue: scenario tests): the ROMP program picks plate M2 with the
-// magnets, carries it and places it; cdpr-estimation follows the mass change, each part event
-// records the estimated mass, and PC3 keeps tracking with the plate on.
-// Disabled: the pick of M2 (centre of mass off-axis) moves cable 4 from 152 N to 47 N within 20 ms,
-// which the sudden-tension-loss detector of cdpr-safety takes for a cable failure (safety stop at
-// 56.9 s, after M1 was picked and placed); the detector must know the load change of a pick.
-TEST(Scenarios, DISABLED_PickAndPlaceOfM2WithPc3TracksTheMassChange) {
+// Pick and place with PC3 (issue: scenario tests): the ROMP program picks plate M1 with the
+// magnets, carries it and sets it down, then the same with M2 (centre of mass off-axis);
+// cdpr-estimation follows the mass changes, each part event records the plate and its estimated
+// mass (from settled estimates), and PC3 keeps tracking with the plate on, no cable slack.
+TEST(Scenarios, PickAndPlaceOfM1AndM2WithPc3TracksTheMassChanges) {
   TestEnvironment env("romp");
   TestSummary summary;
   CellRun run;
@@ -154,14 +151,31 @@ TEST(Scenarios, DISABLED_PickAndPlaceOfM2WithPc3TracksTheMassChange) {
   }
   summary["parts"] = records;
   summary["max_cartesian_error_mm"] = 1e3 * max_of(run.report["cartesian_error_m"]["max"]);
-  ASSERT_GE(records.size(), 2u) << read_text(parts);
-  const auto picked = std::find_if(records.begin(), records.end(), [](const auto& r) { return r["event"] == "picked"; });
-  const auto placed = std::find_if(records.begin(), records.end(), [](const auto& r) { return r["event"] == "placed"; });
-  ASSERT_NE(picked, records.end());
-  ASSERT_NE(placed, records.end());
-  EXPECT_EQ((*picked)["plate_id"].get<std::string>(), "M2");
+  summary["tension_min_n"] = run.report["tension_n"]["min"];
+  summary["safety_events"] = run.report["safety_events"];
+  const CellModel& cell = test::cell("romp");
+  const auto plate_mass = [&](const std::string& id) {
+    for (const Plate& plate : cell.plates) {
+      if (plate.id == id) return plate.mass;
+    }
+    return 0.0;
+  };
+  // picked M1, placed M1, picked M2, placed M2
+  ASSERT_EQ(records.size(), 4u) << read_text(parts);
+  const std::vector<std::pair<std::string, std::string>> expected{
+      {"picked", "M1"}, {"placed", "M1"}, {"picked", "M2"}, {"placed", "M2"}};
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    const nlohmann::json& r = records[i];
+    EXPECT_EQ(r["event"].get<std::string>(), expected[i].first) << r.dump();
+    EXPECT_EQ(r["plate_id"].get<std::string>(), expected[i].second) << r.dump();
+    const double truth = plate_mass(expected[i].second);  // [kg]
+    ASSERT_GT(truth, 0.0);
+    EXPECT_TRUE(r["mass_estimated"].get<bool>()) << r.dump();
+    EXPECT_TRUE(r["mass_settled"].get<bool>()) << r.dump();
+    EXPECT_NEAR(r["mass_kg"].get<double>(), truth, 0.1 * truth) << r.dump();
+  }
   EXPECT_FALSE(run.report["tension_n"]["any_slack"].get<bool>());
-  EXPECT_LT(max_of(run.report["cartesian_error_m"]["max"]), 0.05) << "[m] PC3 keeps tracking with the plate";
+  EXPECT_LT(max_of(run.report["cartesian_error_m"]["max"]), 0.05) << "[m] PC3 keeps tracking with the plates";
 }
 
 }  // namespace

@@ -285,6 +285,7 @@ void ControlService::Impl::on_state(const cdpr_DriveState& s) {
     for (double& tau : command.torque) tau = 0.0;
     (void)command_writer.write(command);
     started = false;
+    jet_ramp.reset();  // the drives' STO cuts the jet at once (water_jet_ramp.hpp)
     return;
   }
   if (!started && !ready_to_start(s)) {

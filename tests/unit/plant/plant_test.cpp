@@ -614,6 +614,31 @@ TEST(Plant, TheWaterJetPushesTheRowcPlatformAlongItsReaction) {
   EXPECT_NEAR(dy, dx(1), 0.1 * std::abs(dx(1)));
 }
 
+// The jet's reaction builds up over water_jet.ramp_s (ROWC 0.5 s), decays over the same time when
+// switched off, and is cut at once by a safe torque off.
+TEST(Plant, TheWaterJetRampsUpAndDownAndAStoCutsIt) {
+  const CellModel& cell = plant_cell("rowc");
+  ASSERT_DOUBLE_EQ(cell.water_jet.ramp, 0.5);
+  Rig rig = make_rig(cell, centre(cell));
+  PlantInput in = braked();
+  in.io.water_jet = true;
+  PlantOutput out;
+  const double full = cell.water_jet.reaction(1);  // [N] along y
+  for (int k = 0; k < 125; ++k) ASSERT_EQ(rig.plant->step(in, out), StepResult::kOk);  // 0.25 s
+  EXPECT_NEAR(out.truth.external(1), 0.5 * full, 1e-9);
+  for (int k = 0; k < 200; ++k) ASSERT_EQ(rig.plant->step(in, out), StepResult::kOk);
+  EXPECT_NEAR(out.truth.external(1), full, 1e-9);
+  in.io.water_jet = false;
+  for (int k = 0; k < 50; ++k) ASSERT_EQ(rig.plant->step(in, out), StepResult::kOk);  // 0.1 s
+  EXPECT_NEAR(out.truth.external(1), 0.8 * full, 1e-9);
+  in.io.water_jet = true;
+  for (int k = 0; k < 300; ++k) ASSERT_EQ(rig.plant->step(in, out), StepResult::kOk);
+  in.sto = true;  // still commanded on
+  ASSERT_EQ(rig.plant->step(in, out), StepResult::kOk);
+  EXPECT_EQ(out.truth.external(1), 0.0);
+  EXPECT_FALSE(out.truth.water_jet);
+}
+
 TEST(Plant, TheToolAxisMovesAtItsSpeedLimitWithinItsStroke) {
   const CellModel& cell = plant_cell("rowc");
   Rig rig = make_rig(cell, centre(cell));

@@ -585,7 +585,10 @@ StepResult Plant::step(const PlantInput& input, PlantOutput& output) {
     }
   }
   // Peripherals and faults.
-  jet_ = jet_ramp_.update(cell_.water_jet.present && input.io.water_jet, period_);
+  // A safe torque off also cuts the jet at once (the safety chain de-energises the pump valve):
+  // a braked platform must not be pushed while its reaction decays.
+  if (input.sto) jet_ramp_.reset();
+  jet_ = jet_ramp_.update(cell_.water_jet.present && input.io.water_jet && !input.sto, period_);
   if (input.faults.push.active && !push_was_active_) {
     push_start_ = time_;
   }
@@ -679,7 +682,7 @@ void Plant::fill_output(const PlantInput& input, const Twist& twist_start, Plant
   t.external = forces_.external;
   t.push = forces_.push;
   t.magnets = magnets_on_;
-  t.water_jet = cell_.water_jet.present && input.io.water_jet;
+  t.water_jet = cell_.water_jet.present && input.io.water_jet && !input.sto;  // an STO cuts the jet
   t.tool_axis_position = tool_position_;
   t.tool_axis_moving = cell_.tool_axis.present && std::abs(tool_target_ - tool_position_) > 1e-12;
 }

@@ -5,7 +5,8 @@
 // off it falls linearly back to zero within the same time. ramp = 0: a step. The plant (cdpr-sim)
 // and the controller's feedforward (cdpr-control) use the same model from the same cell file, so the
 // feedforward follows the reaction instead of stepping 30 N onto ROWC's elastic cables at once.
-// Allocation-free.
+// A safe torque off cuts the jet at once (reset(): the safety chain de-energises the valve), so a
+// braked platform is not pushed while the reaction would decay. Allocation-free.
 
 #include "cdpr/model/cell_model.hpp"
 #include "cdpr/model/types.hpp"
