@@ -425,10 +425,17 @@ std::uint64_t FaultScenario::request(int kind, const std::string& name, const st
   dds::assign_string(r->operator_id, "fault-suite");
   r->speed_fraction = 1.0;
   if (topics_->motion_requests.write(*r) != dds::WriteResult::ok) return 0;
+  // A restarted cdpr-trajectory may not have matched the request writer yet (volatile topic: the
+  // sample is then lost): the same request (same id) is written again every 2 s until answered.
   const auto deadline = std::chrono::steady_clock::now() + 30s;
+  auto resend = std::chrono::steady_clock::now() + 2s;
   while (std::chrono::steady_clock::now() < deadline) {
     topics_->poll();
     if (topics_->last_request_id == r->request_id) return r->request_id;
+    if (std::chrono::steady_clock::now() >= resend) {
+      (void)topics_->motion_requests.write(*r);
+      resend = std::chrono::steady_clock::now() + 2s;
+    }
     (void)watch(2, 1s);
   }
   ADD_FAILURE() << "no MotionStatus answer to request " << r->request_id << " (kind " << kind << ")";

@@ -526,6 +526,13 @@ void TrajectoryService::Impl::start_job(JobKind kind, std::uint64_t id, std::str
 void TrajectoryService::Impl::handle_request(const cdpr_MotionRequest& r, const cdpr_DriveState& s, double now) {
   const std::uint64_t id = r.request_id;
   const char* what = request_name(r.kind);
+  // A request written again with the id just answered (a client that did not see the answer yet)
+  // is the same request: answered once, not executed twice.
+  if (id != 0 && id == status.last_request_id) {
+    spdlog::info("trajectory: request {} {} again: already answered", id, what);
+    status_dirty = true;  // publish the answer again
+    return;
+  }
   spdlog::info("trajectory: request {} {} (operator '{}')", id, what, dds::view(r.operator_id));
   switch (r.kind) {
     case cdpr_MOTION_REQUEST_LOAD_PROGRAM: {
