@@ -169,6 +169,33 @@ TEST(Launcher, PlanListsTheServicesInStartOrder) {
   EXPECT_EQ(*(follow + 1), "setpoint,safety,payload");
   const auto safety = arguments_of("safety");
   EXPECT_NE(std::find(safety.begin(), safety.end(), "--heartbeat-cycles"), safety.end());
+  EXPECT_EQ(std::find(sim.begin(), sim.end(), "--rt-priority"), sim.end()) << "lockstep: no SCHED_FIFO";
+
+  // Realtime with --rt-priority: the loop services under SCHED_FIFO, the sim highest.
+  group.start([&] {
+    launch::ProcessSpec spec = launcher_process(env, {"--print-plan", "--json", "--realtime", "--rt-priority", "40",
+                                                      "--run-dir", (env.log_directory() / "plan-rt").string()});
+    spec.name = "launcher-rt";
+    return spec;
+  }());
+  ASSERT_EQ(exit_code(group.wait_exit("launcher-rt", 60s)), 0);
+  const std::string rt_text = read_text(group.info("launcher-rt").stdout_log);
+  const nlohmann::json rt = nlohmann::json::parse(rt_text.substr(rt_text.find('{')));
+  const auto priority_of = [&](const std::string& name) -> std::string {
+    for (const auto& service : rt["services"]) {
+      if (service["name"] != name) continue;
+      const auto arguments = service["arguments"].get<std::vector<std::string>>();
+      const auto flag = std::find(arguments.begin(), arguments.end(), "--rt-priority");
+      return flag == arguments.end() || flag + 1 == arguments.end() ? "" : *(flag + 1);
+    }
+    return "missing";
+  };
+  EXPECT_EQ(priority_of("sim"), "40");
+  EXPECT_EQ(priority_of("control"), "39");
+  EXPECT_EQ(priority_of("safety"), "38");
+  EXPECT_EQ(priority_of("trajectory"), "37");
+  EXPECT_EQ(priority_of("estimation"), "37");
+  EXPECT_EQ(priority_of("gateway"), "");
 }
 
 TEST(Launcher, CtrlCStopsAnInteractiveRunWithNothingLeftBehind) {

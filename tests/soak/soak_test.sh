@@ -24,7 +24,7 @@ partition="soak-$$"
 samples="$run_dir/rss.tsv"
 
 echo "soak: ROWC cleaning raster, realtime, ${seconds} s, recorder budget ${budget_mb} MiB, run dir $run_dir"
-"$launch" rowc --realtime --headless --program rowc-cleaning --repeat --duration "$seconds" \
+"$launch" rowc --realtime --rt-priority 50 --headless --program rowc-cleaning --repeat --duration "$seconds" \
   --record --record-max-total-mb "$budget_mb" --record-max-file-mb "$file_mb" \
   --run-dir "$run_dir" --report "$run_dir/report.json" --domain "$domain" --partition "$partition" \
   >"$run_dir/launcher.out" 2>&1 &

@@ -61,6 +61,11 @@ void add_launch_options(CLI::App& app, LaunchOptions& options) {
   app.add_option("--record-max-file-mb", options.record_max_file_mb, "[MiB] rotate to a new MCAP file at this size")
       ->check(CLI::Range(1U, 65536U))
       ->capture_default_str();
+  app.add_option("--rt-priority", options.rt_priority,
+                 "realtime: SCHED_FIFO priority of cdpr-sim (control one below, safety two, trajectory and estimation "
+                 "three; 5-99, needs CAP_SYS_NICE, else a warning; 0: off)")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
   app.add_flag("--restart-services", options.restart_services,
                "restart a service that exits (not the sim) 2 s later; the cell stays stopped until a reset");
   app.add_option("--run-dir", options.run_dir, "directory of the run's logs and report (default: runs/<cell>-<time>)");

@@ -2,6 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <map>
 #include <sstream>
 
 namespace cdpr::launcher {
@@ -36,9 +38,17 @@ PlanPaths container_plan_paths() {
 
 std::vector<ServiceLaunch> service_plan(const LaunchOptions& options, const PlanPaths& paths,
                                         std::uint32_t domain_id, const std::string& partition) {
+  // Realtime pacing with --rt-priority: the loop services under SCHED_FIFO, the drives' clock (the
+  // sim) highest, then the loop's answer (control), the supervision, the rest.
+  const std::map<std::string, int> rt_offset{{"sim", 0}, {"control", 1}, {"safety", 2}, {"trajectory", 3}, {"estimation", 3}};
   const auto common = [&](const std::string& name) {
     std::vector<std::string> arguments{"--cell",      paths.cell_file.string(), "--domain", std::to_string(domain_id),
                                        "--partition", partition,                "--log-level", options.log_level};
+    const auto offset = rt_offset.find(name);
+    if (options.pacing == Pacing::realtime && options.rt_priority > 0 && offset != rt_offset.end()) {
+      arguments.push_back("--rt-priority");
+      arguments.push_back(std::to_string(std::max(1, options.rt_priority - offset->second)));
+    }
     if (!options.calibration_file.empty() && name != "gateway" && name != "recorder") {
       arguments.push_back("--calibration");
       arguments.push_back(options.calibration_file);

@@ -1,9 +1,14 @@
 #include "cdpr/runtime/service/service_host.hpp"
 
+#include <sched.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <stdexcept>
 #include <utility>
 
@@ -45,10 +50,31 @@ ServiceHostSettings validated(ServiceHostSettings settings) {
   return settings;
 }
 
+// --rt-priority: SCHED_FIFO for the calling thread before the participant exists, so that every
+// thread created afterwards (Cyclone's receive and event threads, the status thread) inherits it;
+// memory locked so that no page fault stalls a cycle. Without the privilege: a warning, normal
+// scheduling (the service still works; it is only more exposed to the rest of the machine).
+const ServiceHostSettings& apply_scheduling(const ServiceHostSettings& settings) {
+  const int priority = settings.options.rt_priority;
+  if (priority <= 0) return settings;
+  sched_param parameters{};
+  parameters.sched_priority = std::min(priority, sched_get_priority_max(SCHED_FIFO));
+  if (sched_setscheduler(0, SCHED_FIFO, &parameters) != 0) {
+    spdlog::warn("{}: --rt-priority {}: SCHED_FIFO refused ({}); running with the normal scheduler", settings.name,
+                 priority, std::strerror(errno));
+    return settings;
+  }
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    spdlog::warn("{}: --rt-priority {}: memory not locked ({})", settings.name, priority, std::strerror(errno));
+  }
+  spdlog::info("{}: SCHED_FIFO priority {}", settings.name, parameters.sched_priority);
+  return settings;
+}
+
 }  // namespace
 
 ServiceHost::ServiceHost(ServiceHostSettings settings)
-    : settings_(validated(std::move(settings))),
+    : settings_(apply_scheduling(validated(std::move(settings)))),
       partition_(resolve_partition(settings_.options, settings_.cell_name)),
       start_ns_(monotonic_now_ns()),
       participant_(domain_of(settings_), settings_.name),

@@ -18,6 +18,9 @@ void add_service_options(CLI::App& app, ServiceOptions& options, bool cell_requi
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
   app.add_option("--log-file", options.log_file, "Also log to this rotating file");
+  app.add_option("--rt-priority", options.rt_priority,
+                 "Run under SCHED_FIFO at this priority with locked memory (1-99, needs CAP_SYS_NICE; 0: off)")
+      ->check(CLI::Range(0, 99));
 }
 
 std::string resolve_partition(const ServiceOptions& options, std::string_view cell_name) {

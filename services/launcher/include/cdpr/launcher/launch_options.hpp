@@ -50,6 +50,9 @@ struct LaunchOptions {
   bool record{false};                        // also run cdpr-recorder into <run dir>/recordings
   std::uint32_t record_max_total_mb{4096};   // [MiB] disk budget of the recordings (oldest deleted)
   std::uint32_t record_max_file_mb{256};     // [MiB] rotation size of one MCAP file
+  int rt_priority{0};                        // realtime: SCHED_FIFO base priority of the cell services
+                                             // (sim N, control N-1, safety N-2, trajectory and
+                                             // estimation N-3); 0: normal scheduling
   bool restart_services{false};              // restart a service that exits (not the sim), like
                                              // compose's restart policy; the safety latch stays
   std::filesystem::path run_dir;             // logs, report, parts log; empty = runs/<cell>-<time>

@@ -25,6 +25,9 @@ struct ServiceOptions {
   std::string partition;
   std::string log_level{"info"};
   std::string log_file;
+  // --rt-priority N (1-99): the process runs under SCHED_FIFO at N with its memory locked, DDS
+  // threads included (needs CAP_SYS_NICE; without it the service warns and runs normally). 0: off.
+  int rt_priority = 0;
 };
 
 // Registers the options above on `app`, writing into `options` (which must outlive parsing).
