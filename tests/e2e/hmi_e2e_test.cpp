@@ -24,7 +24,7 @@
 // builds), so the joystick step never found a cell that moves. In lockstep the sim advances a cycle only once
 // control, trajectory, safety and estimation have answered it (cdpr-sim --lockstep-follow), so every
 // cycle-derived deadline holds whatever the load; the HMI side is the product's unchanged: the same
-// gateway, Foxglove channels, tokens, teleop lease (wall clock, 250 ms), dead-man and e-stop path.
+// gateway, Foxglove channels, tokens, teleop lease (wall clock, 1 s in this test), dead-man and e-stop path.
 // What differs is only the pace: drive time runs at the speed the services manage (measured
 // 1.2x real time on the loaded machine, slower while Chromium renders), so durations of the cell
 // (stop times) are measured in drive cycles, and the steps wait on what the HMI shows (cell ready,
@@ -77,8 +77,10 @@ using nlohmann::json;
 constexpr double kRateHz = 500.0;                 // [Hz] ROMP drive rate (cell file default)
 constexpr double kMinDisplacement = 0.005;        // [m] joystick drag: at least this far along +x
 constexpr double kRestSpeed = 0.005;              // [m/s] "at rest" after the e-stop; "moving" before the release
+constexpr int kTeleopLeaseMs = 1000;              // [ms] the gateway's teleop lease in this test (see Cell::start)
 constexpr double kMaxStopDistance = 0.05;         // [m] travel after the dead-man release: at <= 0.1 m/s, the
-                                                  //     gateway's 250 ms lease of a stalled page plus the ramp down
+                                                  //     release message's stop ramp (the release is an input, not
+                                                  //     a stall: the lease does not delay it)
 constexpr double kSettleTime = 1.0;               // [s] of drive time after the release: the motion has stopped
 constexpr double kSettleBand = 0.005;             // [m] from then on the platform stays this close to where it
                                                   //     settled (ROMP sways ~±2 mm, decaying over seconds)
@@ -266,8 +268,14 @@ class HmiE2e : public ::testing::Test {
     const char* pacing = std::getenv("CDPR_E2E_PACING");
     const std::string mode = pacing != nullptr && std::string(pacing) == "realtime" ? "--realtime" : "--lockstep";
     std::printf("[ pacing   ] the cell runs %s\n", mode.c_str());
+    // The headless browser renders in software on the 2 cores it shares with the cell, and its main
+    // thread (which also sends the teleop stream) stalls for several hundred milliseconds at times:
+    // with the gateway's default 250 ms lease the cell stopped and restarted under the stick 6 times
+    // in a 9 s drag. An operator's panel PC draws with its GPU and keeps the default; here the lease
+    // (and the bridge's repetition of held input) is kTeleopLeaseMs.
     std::vector<std::string> arguments{mode, "--port", std::to_string(c.port), "--tokens", tokens.string(),
-                                       "--run-dir", c.run_dir.string()};
+                                       "--run-dir", c.run_dir.string(), "--teleop-lease-timeout-ms",
+                                       std::to_string(kTeleopLeaseMs)};
     if (const char* bin = std::getenv("CDPR_E2E_BIN_DIR"); bin != nullptr && *bin != '\0') {
       arguments.insert(arguments.end(), {"--bin-dir", bin});
     }
@@ -280,7 +288,7 @@ class HmiE2e : public ::testing::Test {
       return;
     }
     // The lockstep cell runs as fast as the CPU lets it, and its pace does not change its results;
-    // the browser is interactive (the gateway's 250 ms teleop lease, the page's timers). On the
+    // the browser is interactive (the gateway's teleop lease, the page's timers). On the
     // 2 cores they share, the cell (launcher and services) yields to the browser: nice +kCellNice,
     // as if the HMI ran on its own panel PC.
     if (mode == "--lockstep" && fs::exists(kNice)) {

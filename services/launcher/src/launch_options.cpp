@@ -40,6 +40,9 @@ void add_launch_options(CLI::App& app, LaunchOptions& options) {
   app.add_option("--report", options.report, "report JSON (default: <run dir>/report.json)");
   app.add_flag("--headless", options.headless, "no gateway and HMI");
   app.add_option("--port", options.port, "gateway HTTP + WebSocket port")->capture_default_str();
+  app.add_option("--teleop-lease-timeout-ms", options.teleop_lease_timeout_ms,
+                 "gateway: stale teleop input releases the lease after [ms] (50-5000; default the gateway's, 250)")
+      ->check(CLI::Range(50U, 5000U));
   app.add_option("--tokens", options.tokens_file, "gateway token file (default: generated in the run directory)");
   app.add_option("--architecture", options.architecture, "control architecture override: PC1|PC2|PC2+|PC3|PCE|TC1|TC2");
   app.add_option("--controller", options.controller, "controller override: PD|SML");

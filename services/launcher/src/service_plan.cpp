@@ -113,6 +113,10 @@ std::vector<ServiceLaunch> service_plan(const LaunchOptions& options, const Plan
   if (!options.headless) {
     ServiceLaunch gateway{"gateway", "cdpr-gateway", common("gateway")};
     gateway.arguments.insert(gateway.arguments.end(), {"--port", std::to_string(options.port)});
+    if (options.teleop_lease_timeout_ms) {
+      gateway.arguments.insert(gateway.arguments.end(),
+                               {"--teleop-lease-timeout-ms", std::to_string(*options.teleop_lease_timeout_ms)});
+    }
     if (!paths.hmi_dir.empty()) gateway.arguments.insert(gateway.arguments.end(), {"--hmi-dir", paths.hmi_dir.string()});
     if (!paths.tokens_file.empty()) {
       gateway.arguments.insert(gateway.arguments.end(), {"--tokens", paths.tokens_file.string()});

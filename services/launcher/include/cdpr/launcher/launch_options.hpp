@@ -37,6 +37,7 @@ struct LaunchOptions {
   std::filesystem::path report;              // report JSON; empty = <run dir>/report.json
   bool headless{false};                      // no gateway / HMI
   std::uint16_t port{8765};                  // gateway HTTP + WebSocket port
+  std::optional<unsigned> teleop_lease_timeout_ms;  // cdpr-gateway --teleop-lease-timeout-ms (default 250)
   std::filesystem::path tokens_file;         // gateway tokens; empty = generated in the run dir
   std::optional<std::string> architecture;   // control overrides (cdpr-control flags)
   std::optional<std::string> controller;
