@@ -39,6 +39,7 @@ namespace {
 constexpr dds::WaitSet::Token kStateToken = 1;
 constexpr dds::WaitSet::Token kStopToken = 2;
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+constexpr std::uint64_t kStartTensionWaitCycles = 50;  // [cycles] ROMP: 100 ms for the first CableTension
 
 // What the service is doing (MotionStatus.state is derived from it).
 enum class Activity {
@@ -203,6 +204,7 @@ struct TrajectoryService::Impl {
   // Per cycle.
   void on_state(const cdpr_DriveState& s);
   void take_side_topics(const cdpr_DriveState& s);
+  bool ready_to_start(const cdpr_DriveState& s);
   void handle_safety(const cdpr_DriveState& s, double now);
   void handle_requests(const cdpr_DriveState& s, double now);
   void handle_request(const cdpr_MotionRequest& r, const cdpr_DriveState& s, double now);
@@ -264,6 +266,7 @@ struct TrajectoryService::Impl {
   // Latest inputs.
   cdpr_CableTension tension{};
   bool have_tension = false;
+  std::uint64_t start_wait_cycles = 0;  // cycles waited for the first CableTension before the first hold
   cdpr_PoseEstimate pose_estimate{};
   bool have_pose_estimate = false;
   cdpr_IoState io_state{};
@@ -736,6 +739,20 @@ void TrajectoryService::Impl::poll_job(const cdpr_DriveState& s, double now) {
   }
 }
 
+// With force sensors the first hold is the forward kinematics with the elastic correction (ROMP's
+// cables stretch by up to ~45 mm under the platform): a hold latched before the first CableTension
+// would sit that far from the platform. The first tensions may arrive a few cycles after the first
+// DriveState (discovery); the start waits for them, at most kStartTensionWaitCycles.
+bool TrajectoryService::Impl::ready_to_start(const cdpr_DriveState& s) {
+  if (!cell.force_sensors.present) return true;
+  if (have_tension && s.cycle >= tension.cycle && s.cycle - tension.cycle <= 5) return true;
+  if (++start_wait_cycles <= kStartTensionWaitCycles) return false;
+  spdlog::warn("trajectory: no CableTension within {} cycles of the first DriveState: holding the pose of the "
+               "encoders without the elastic correction",
+               kStartTensionWaitCycles);
+  return true;
+}
+
 void TrajectoryService::Impl::take_side_topics(const cdpr_DriveState& s) {
   cdpr_CableTension t{};
   if (tension_reader.take_latest(t).count > 0) {
@@ -1056,6 +1073,7 @@ void TrajectoryService::Impl::on_state(const cdpr_DriveState& s) {
   const double dt = started ? static_cast<double>(s.cycle - last_cycle) / rate : 1.0 / rate;
   take_side_topics(s);
   if (!started) {
+    if (!ready_to_start(s)) return;
     hold_at(measured_pose(s));
     started = true;
     spdlog::info("trajectory: started at cycle {}, holding {}", s.cycle, format_pose(hold_pose));
