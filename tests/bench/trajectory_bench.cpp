@@ -5,6 +5,8 @@
 //  - sampling a planned trajectory with the cursor (the service's per-cycle call).
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "cdpr/test/test_cells.hpp"
@@ -52,6 +54,40 @@ void BM_ParsePlanCheck10kLines(benchmark::State& state) {
   state.counters["program_s"] = duration;
 }
 BENCHMARK(BM_ParsePlanCheck10kLines)->Unit(benchmark::kMillisecond);
+
+// 10 000 lines of 1 mm chords of curves (CAM output of a contour): circles of 200 mm radius in the
+// x-y plane, 1257 chords each, one after another along x; in G64 P0.1 each circle is run as arcs.
+std::string ten_thousand_chords() {
+  std::string text = "G21 G90 G64 P0.1 F6000\nG1 X-400 Y-300 Z1500\n";
+  const int per_circle = 1257;
+  char line[64];
+  for (int i = 2; i < 10000; ++i) {
+    const int k = (i - 2) % per_circle + 1;
+    const int circle = (i - 2) / per_circle;
+    const double th = 2.0 * 3.141592653589793 * k / per_circle;
+    const double cx = -400.0 + 100.0 * circle;
+    std::snprintf(line, sizeof line, "G1 X%.4f Y%.4f\n", cx + 200.0 * std::sin(th), -100.0 - 200.0 * std::cos(th));
+    text += line;
+  }
+  return text;
+}
+
+void BM_ParsePlanCheck10kChords(benchmark::State& state) {
+  const cdpr::CellModel& cell = cdpr::test::cell("romp");
+  const std::string text = ten_thousand_chords();
+  double duration = 0.0;
+  for (auto _ : state) {
+    const cdpr::LoadedProgram p = cdpr::load_gcode_program(text, "chords.ngc", cell);
+    if (!p.ok()) {
+      state.SkipWithError(p.errors.front().to_string().c_str());
+      return;
+    }
+    duration = p.trajectory->duration();
+    benchmark::DoNotOptimize(duration);
+  }
+  state.counters["program_s"] = duration;
+}
+BENCHMARK(BM_ParsePlanCheck10kChords)->Unit(benchmark::kMillisecond);
 
 void BM_SCurveSample(benchmark::State& state) {
   cdpr::SCurveInput in;

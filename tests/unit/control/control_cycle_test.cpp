@@ -9,7 +9,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <random>
 
@@ -308,6 +310,61 @@ TEST(ControlCycle, Tc2DistributesTheControllerWrenchWithinTheBounds) {
   in.external_wrench << 0.0, -5000.0, 0.0, 0.0, 0.0, 0.0;
   EXPECT_EQ(cycle.update(in, out), ControlStatus::kTdaInfeasible);
   EXPECT_TRUE(out.tau.allFinite());
+}
+
+// The setpoint drawn away from the platform along y until the PD's wrench has no distribution
+// within the bounds: TC2 then applies the largest share of the controller wrench that has one, so
+// the tensions stay within the bounds and change little at the edge (no jump).
+TEST(ControlCycle, Tc2SaturatesTheControllerWrenchWhereTheDistributionEnds) {
+  const CellModel& cell = test::cell("rowc");
+  ControlCycle cycle(cell);
+  ASSERT_EQ(cycle.architecture(), Architecture::kTC2);
+  CableGeometry g;
+  g.reset(cell);
+  ControlInput in;
+  in.setpoint_pose = cell.home;
+  ASSERT_EQ(compute_cable_geometry(cell, cycle.kinematic_model(), cell.home, g), GeometryStatus::kOk);
+  in.q = motor_angles_from_lengths(cell, g.length, cycle.home_lengths());  // the platform at home
+  cycle.reset(in);
+  ControlOutput out;
+  CableVector previous = CableVector::Zero();
+  bool was_feasible = true;
+  int infeasible = 0;
+  double edge_step = 0.0;  // [N] largest tension change at a feasible -> infeasible transition
+  double worst_step = 0.0;  // [N] over the whole sweep
+  for (int k = 0; k <= 4000; ++k) {
+    in.cycle = static_cast<std::uint64_t>(k);
+    in.setpoint_pose.position = cell.home.position + Vec3(0.0, -2e-5 * k, 0.0);  // [m] 0 .. 80 mm
+    const ControlStatus st = cycle.update(in, out);
+    ASSERT_TRUE(st == ControlStatus::kOk || st == ControlStatus::kTdaInfeasible) << k << ": " << to_string(st);
+    const bool feasible = st == ControlStatus::kOk;
+    ASSERT_GE(out.t_desired.minCoeff(), cell.tension.min - 1e-6) << k;
+    ASSERT_LE(out.t_desired.maxCoeff(), cell.tension.max + 1e-6) << k;
+    ASSERT_TRUE(out.tau.allFinite()) << k;
+    ASSERT_EQ(compute_cable_geometry(cell, cycle.kinematic_model(), in.setpoint_pose, g), GeometryStatus::kOk);
+    EXPECT_LE((g.W * out.t_desired - out.wrench_total).norm(), 1e-6) << k << ": the applied wrench is distributed";
+    if (!feasible) {
+      ++infeasible;
+      // w_total = w_ff + lambda w_c with 0 <= lambda < 1.
+      const Wrench applied = out.wrench_total - out.wrench_feedforward;
+      const double lambda = applied.dot(out.wrench_controller) / out.wrench_controller.squaredNorm();
+      EXPECT_GE(lambda, 0.0) << k;
+      EXPECT_LT(lambda, 1.0) << k;
+      EXPECT_LE((applied - lambda * out.wrench_controller).norm(), 1e-9 * out.wrench_controller.norm()) << k;
+    }
+    if (k > 0) {
+      const double step = (out.t_desired - previous).cwiseAbs().maxCoeff();
+      worst_step = std::max(worst_step, step);
+      if (was_feasible && !feasible) edge_step = std::max(edge_step, step);
+    }
+    previous = out.t_desired;
+    was_feasible = feasible;
+  }
+  std::printf("[control] rowc TC2 setpoint drawn 80 mm along -y: %d infeasible cycles, tension step at the edge "
+              "%.2f N, largest step %.2f N\n",
+              infeasible, edge_step, worst_step);
+  EXPECT_GT(infeasible, 100) << "the sweep must reach beyond the feasible set";
+  EXPECT_LT(edge_step, 5.0) << "[N]";
 }
 
 TEST(ControlCycle, SmlResetIsBumpless) {

@@ -261,6 +261,79 @@ TEST(Plant, StoRemovesTorqueAtOnceAndEngagesTheBrakesAfterTheDelay) {
   EXPECT_EQ(rig.plant->motor_angles(), q);
 }
 
+// ROWC under a 60 N side push held by the drives (torques of the pushed equilibrium), then an
+// STO: torque off at once lets the free motors pay out cable during the brake delay (cables go
+// slack, the braked platform is thrown); with torque_until_braked each drive keeps its last
+// torque until its brake holds, the cables stay taut and the platform stays within millimetres.
+struct PushedStop {
+  double min_tension = 1e300;  // [N] during the stop and 1 s after
+  double travel = 0.0;         // [m] from the pose at the STO
+  double end_speed = 0.0;      // [m/s] 1 s after the STO
+  bool torque_during_delay = false;
+};
+
+PushedStop pushed_stop(bool torque_until_braked) {
+  CellModel cell = plant_cell("rowc");
+  cell.stop.torque_until_braked = torque_until_braked;
+  const Pose pose = centre(cell);
+  const MassProperties none{};
+  auto plant = std::make_unique<Plant>(cell);
+  CableGeometry g;
+  g.reset(cell);
+  EXPECT_EQ(compute_cable_geometry(cell, plant->physics_model(), pose, g), GeometryStatus::kOk);
+  const Wrench push = (Wrench() << 0.0, -60.0, 0.0, 0.0, 0.0, 0.0).finished();  // [N] F_b at P
+  // Tensions that balance weight and push: the pushed equilibrium, held by the drives.
+  CableVector t;
+  EXPECT_EQ(minimum_norm_tensions(g, pose, combine(cell.platform, none), cell.calibration_tensions, t, push),
+            EquilibriumStatus::kOk);
+  EquilibriumState eq;
+  EquilibriumOptions balance;
+  balance.external = push;
+  EXPECT_EQ(plant->equilibrium(pose, none, t, eq, balance), EquilibriumStatus::kOk);
+  plant->reset(initial_state(eq, none, false));
+  PlantInput in;
+  in.enable = true;
+  in.torque = eq.holding_torque;
+  in.faults.push.active = true;
+  in.faults.push.direction = Vec3(0.0, -1.0, 0.0);
+  in.faults.push.ramp_rate = 1e6;  // [N/s] at its plateau within the first substep
+  in.faults.push.max_force = 60.0;
+  PlantOutput out;
+  for (int k = 0; k < 100; ++k) EXPECT_EQ(plant->step(in, out), StepResult::kOk);
+  const Vec3 p0 = out.truth.pose.position;
+  in.sto = true;
+  in.enable = false;
+  in.torque.setZero();
+  PushedStop r;
+  const int delay_cycles = static_cast<int>(std::ceil(cell.stop.brake_delay / plant->period()));
+  for (int k = 1; k <= 500; ++k) {
+    EXPECT_EQ(plant->step(in, out), StepResult::kOk);
+    r.min_tension = std::min(r.min_tension, out.truth.tension.minCoeff());
+    r.travel = std::max(r.travel, (out.truth.pose.position - p0).norm());
+    if (k == delay_cycles - 1) r.torque_during_delay = out.truth.motor_torque.cwiseAbs().minCoeff() > 0.0;
+    if (k > delay_cycles + 1) {
+      EXPECT_EQ(out.truth.motor_torque, CableVector::Zero()) << "cycle " << k;
+    }
+  }
+  r.end_speed = out.truth.twist.head<3>().norm();
+  return r;
+}
+
+TEST(Plant, TorqueUntilBrakedKeepsTheCablesTautThroughTheBrakeDelay) {
+  const PushedStop off = pushed_stop(false);
+  const PushedStop kept = pushed_stop(true);
+  std::printf("[plant] rowc, 60 N side push, STO: torque off at once: min tension %.1f N, travel %.1f mm; "
+              "torque until braked: min tension %.1f N, travel %.2f mm\n",
+              off.min_tension, 1e3 * off.travel, kept.min_tension, 1e3 * kept.travel);
+  EXPECT_FALSE(off.torque_during_delay);
+  EXPECT_TRUE(kept.torque_during_delay);
+  EXPECT_GT(kept.min_tension, 5.0) << "[N] a cable went slack while its brake closed";
+  EXPECT_LT(kept.travel, 0.005) << "[m]";
+  EXPECT_LT(kept.end_speed, 1e-3) << "[m/s]";
+  EXPECT_LT(off.min_tension, 1.0) << "[N] torque off at once: the free motors let a cable go slack";
+  EXPECT_GT(off.travel, 5.0 * kept.travel);
+}
+
 TEST(Plant, TorqueCommandsAreClampedToTheLimits) {
   const CellModel& cell = plant_cell("romp");
   Rig rig = make_rig(cell, centre(cell));

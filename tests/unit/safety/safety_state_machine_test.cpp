@@ -122,7 +122,9 @@ TEST(SafetyStateMachine, CellFilesGiveTheExpectedCategories) {
     EXPECT_EQ(table.category(SafetyCauseCode::kCableFailure), SafetyStopCategory::kSto);
     EXPECT_EQ(table.category(SafetyCauseCode::kTensionLow), SafetyStopCategory::kSs1);
     EXPECT_EQ(table.category(SafetyCauseCode::kWorkspace), SafetyStopCategory::kSs1);
-    EXPECT_EQ(table.category(SafetyCauseCode::kTdaInfeasible), SafetyStopCategory::kSs1);
+    // ROWC: an overwhelming force is braked at once (the drives hold their torque until the brakes do).
+    EXPECT_EQ(table.category(SafetyCauseCode::kTdaInfeasible),
+              std::string(name) == "rowc" ? SafetyStopCategory::kSto : SafetyStopCategory::kSs1);
     EXPECT_EQ(table.category(SafetyCauseCode::kSensorFault), SafetyStopCategory::kSto);  // default
     EXPECT_EQ(table.operator_stop(), SafetyStopCategory::kSs1);
     EXPECT_EQ(table.service_lost(SafetyService::kGateway), SafetyStopCategory::kSto);
@@ -758,10 +760,10 @@ TEST(SafetyStateMachine, Ss1MinimumTimeKeepsStoppingForTheWindowAtRest) {
 }
 
 TEST(SafetyStateMachine, InfeasibleDistributionKeepsTheSoftStopOfTheCell) {
-  // control.md: ROWC keeps the tension distribution active during any stop; an infeasible
-  // distribution that lasts (an overwhelming force) does not turn the cell's SS1 into STO: the
-  // soft stop ends at rest (or escalates by the window + margin).
-  SafetyHarness h("rowc");
+  // An infeasible distribution that lasts does not turn a cell's SS1 for it into STO: the soft
+  // stop ends at rest (or escalates by the window + margin). ROMP's cell file stops it with SS1
+  // (ROWC's with STO: see CellFilesGiveTheExpectedCategories).
+  SafetyHarness h("romp");
   h.start();
   h.in.tda_feasible = false;
   h.steps(100);  // 200 ms infeasible

@@ -190,7 +190,7 @@ TEST(GoldenPrograms, RowcToolAxisAndJet) {
 TEST(GoldenPrograms, PlannedDurationsOfTheProgramFiles) {
   struct Case { const char* file; const char* cell; double duration; std::size_t events; };
   const Case cases[] = {
-      {"deploy/programs/romp-test-trajectory.ngc", "romp", 68.918306, 1},
+      {"deploy/programs/romp-test-trajectory.ngc", "romp", 68.918809, 1},
       {"deploy/programs/rowc-test-line.ngc", "rowc", 22.537355, 3},
       {"deploy/programs/rowc-cleaning.ngc", "rowc", 195.697354, 7},
       {"deploy/programs/romp-pick-place.ngc", "romp", 91.266077, 21},

@@ -13,6 +13,10 @@ namespace cdpr {
 
 namespace {
 
+// Bisection steps of the controller-wrench saturation when the distribution is infeasible (TC2):
+// the share of w_c is found within 2^-12.
+constexpr int kWrenchSaturationIterations = 12;
+
 MassSource default_mass_source(Architecture a, MassSource pce) {
   switch (a) {
     case Architecture::kPC1: return MassSource::kNone;
@@ -337,10 +341,30 @@ ControlStatus ControlCycle::update(const ControlInput& in, ControlOutput& out) {
       out.t_desired = out.tda.tensions;
     } else {
       status = worse(status, ControlStatus::kTdaInfeasible);
-      if (!pseudo_inverse_tensions(geometry_.W, out.wrench_total, out.t_desired)) {
-        status = worse(status, ControlStatus::kSingularPose);
+      // Saturate the controller's wrench: the largest share of w_c (bisection) for which the
+      // distribution exists, so the tensions stay continuous at the edge of the feasible set
+      // instead of jumping to clamped pseudo-inverse tensions (which let the platform go).
+      if (distribute(out.wrench_feedforward, out, t_lo, t_hi) == TdaStatus::kOk) {
+        out.t_desired = out.tda.tensions;
+        double feasible = 0.0;
+        double infeasible = 1.0;
+        bool last_ok = true;
+        for (int it = 0; it < kWrenchSaturationIterations; ++it) {
+          const double share = 0.5 * (feasible + infeasible);
+          last_ok = distribute(out.wrench_feedforward + share * out.wrench_controller, out, t_lo, t_hi) ==
+                    TdaStatus::kOk;
+          (last_ok ? feasible : infeasible) = share;
+        }
+        out.wrench_total = out.wrench_feedforward + feasible * out.wrench_controller;
+        // The published distribution is the one applied.
+        if (!last_ok) (void)distribute(out.wrench_total, out, t_lo, t_hi);
+        out.t_desired = out.tda.tensions;
+      } else {
+        if (!pseudo_inverse_tensions(geometry_.W, out.wrench_total, out.t_desired)) {
+          status = worse(status, ControlStatus::kSingularPose);
+        }
+        out.t_desired = out.t_desired.cwiseMax(t_min_).cwiseMin(t_max_);
       }
-      out.t_desired = out.t_desired.cwiseMax(t_min_).cwiseMin(t_max_);
     }
     previous_t_d_ = out.t_desired;
     // Null-space part of the controller: t_c - W+ W t_c (W t_null = 0).

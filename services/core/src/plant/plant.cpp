@@ -573,7 +573,9 @@ StepResult Plant::step(const PlantInput& input, PlantOutput& output) {
   for (int i = 0; i < kCableCount; ++i) {
     const auto u = static_cast<std::size_t>(i);
     const double command = input.torque(i);
-    if (!input.enable || input.sto || input.faults.motor_fault[u] || !std::isfinite(command)) {
+    if (input.sto && cell_.stop.torque_until_braked && !brake_engaged_[u] && !input.faults.motor_fault[u]) {
+      // The drive's stop sequence: its last torque stays on until its brake holds.
+    } else if (!input.enable || input.sto || input.faults.motor_fault[u] || !std::isfinite(command)) {
       tau_(i) = 0.0;
       saturated_[u] = false;
     } else {

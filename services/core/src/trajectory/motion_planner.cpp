@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cdpr/trajectory/arc_fit.hpp"
 #include "cdpr/trajectory/corner_blend.hpp"
 #include "cdpr/trajectory/look_ahead.hpp"
 
@@ -21,6 +22,10 @@ const char* to_string(PlanStatus status) {
 namespace {
 
 constexpr double kMinLength = 1e-9;  // [m] shorter motions are dropped
+// Consecutive elements whose speed caps differ by less than this share form one piece (one
+// s-curve, no forced zero-acceleration junction) with the lower cap: the caps of equal blends
+// differ by rounding, and a run of blends cut into pieces of a few millimetres each would crawl.
+constexpr double kCapMergeShare = 0.05;
 
 struct SegmentInfo {
   int step = 0;
@@ -64,10 +69,8 @@ PathLimits min_limits(const PathLimits& a, const PathLimits& b) {
           std::min(a.jerk, b.jerk)};
 }
 
-}  // namespace
-
-PlanReport plan_motion(std::span<const PlanStep> steps, const Pose& start_pose, double start_tool,
-                       const IoState& start_io, Trajectory& out) {
+PlanReport plan_steps(std::span<const PlanStep> steps, const Pose& start_pose, double start_tool,
+                      const IoState& start_io, Trajectory& out) {
   PlanReport report;
   out.start_pose = start_pose;
   out.start_tool = start_tool;
@@ -231,7 +234,9 @@ PlanReport plan_motion(std::span<const PlanStep> steps, const Pose& start_pose, 
       // Consecutive elements with the same speed cap form one piece (one s-curve), with the
       // smallest acceleration and jerk of its elements: no forced zero-acceleration junction
       // inside a run of short segments at the feed.
-      if (!la.empty() && e > element && limits[eu].v == la.back().v_cap) {
+      if (!la.empty() && e > element &&
+          std::abs(limits[eu].v - la.back().v_cap) <= kCapMergeShare * std::max(limits[eu].v, la.back().v_cap)) {
+        la.back().v_cap = std::min(la.back().v_cap, limits[eu].v);
         la.back().length += out.elements[eu].length;
         la.back().a_max = std::min(la.back().a_max, limits[eu].a);
         la.back().j_max = std::min(la.back().j_max, limits[eu].j);
@@ -317,6 +322,18 @@ PlanReport plan_motion(std::span<const PlanStep> steps, const Pose& start_pose, 
     }
     ev.io_after = io;
   }
+  return report;
+}
+
+}  // namespace
+
+PlanReport plan_motion(std::span<const PlanStep> steps, const Pose& start_pose, double start_tool,
+                       const IoState& start_io, Trajectory& out) {
+  std::vector<PlanStep> merged;
+  std::vector<int> origin;
+  fit_arcs(steps, merged, origin);
+  PlanReport report = plan_steps(merged, start_pose, start_tool, start_io, out);
+  if (report.failing_step >= 0) report.failing_step = origin[static_cast<std::size_t>(report.failing_step)];
   return report;
 }
 

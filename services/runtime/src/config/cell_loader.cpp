@@ -765,6 +765,7 @@ class CellBuilder {
     s.safely_limited_speed =
         check_.number("safely_limited_speed_m_s", m.has_safely_limited_speed_m_s(),
                       m.safely_limited_speed_m_s(), Range::positive());
+    s.torque_until_braked = check_.flag("torque_until_braked", m.has_torque_until_braked(), m.torque_until_braked());
   }
 
   // ---------------------------------------------------------------------------------------------

@@ -177,6 +177,10 @@ struct StopSettings {
   StopCategory default_category = StopCategory::kSto;  // causes without a specific entry
   std::vector<std::pair<std::string, StopCategory>> categories;  // cause code -> category
   double safely_limited_speed = 0.0;  // [m/s] speed above which a stop is requested
+  // Drive stop sequence on STO: false = torque off at once, the brakes hold brake_delay later;
+  // true = each drive keeps its last torque until its brake holds, then removes it (brake
+  // closing time of the drive), so no cable is released while the brakes close.
+  bool torque_until_braked = false;
 };
 
 // Axis-aligned box in F_b that the platform centre P must stay inside (safety, planning, HMI).

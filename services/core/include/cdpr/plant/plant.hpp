@@ -16,7 +16,8 @@
 //    stopped there (friction cannot reverse the motion); no chattering at rest;
 //  - drives: tau = clamp(command, +-torque_limit) when enabled, 0 when disabled, under STO or with a
 //    motor fault; brakes engage cell.stop.brake_delay after STO, a brake request or a disable, hold
-//    q fixed (qdot = 0) and release at once when the drive is enabled without STO or request;
+//    q fixed (qdot = 0) and release at once when the drive is enabled without STO or request; with
+//    cell.stop.torque_until_braked an STO keeps each drive's last torque until its brake holds;
 //  - water jet: cell.water_jet.reaction (F_b, at P) while on; tool axis: moves towards its target
 //    at cell.tool_axis.speed_limit (instantaneous if 0), within 0 .. stroke (massless);
 //  - plates: rest at their pose until picked. A plate is picked when energised magnets whose face

@@ -56,7 +56,8 @@ struct PlantInput {
   CableVector torque = CableVector::Zero();  // [N·m] motor torque commands (clamped to the limits)
   bool enable = false;       // drive enable; a disabled drive gives no torque and its brake engages
                              // after cell.stop.brake_delay
-  bool sto = false;          // safe torque off: no torque at once, brakes after the delay
+  bool sto = false;          // safe torque off: no torque at once (cell.stop.torque_until_braked:
+                             // the last torque until the brake holds), brakes after the delay
   bool brake = false;        // brake request: brakes engage after the delay (torque stays on)
   PlantIo io;
   FaultInjection faults;
