@@ -285,6 +285,17 @@ void FaultScenario::start_teleop(double vy, double seconds) {
 
 void FaultScenario::stop_teleop() { teleop_streaming_ = false; }
 
+std::optional<std::uint64_t> FaultScenario::wait_for_sto(double seconds) {
+  std::optional<std::uint64_t> sto_cycle;
+  const auto cycles = static_cast<std::uint64_t>(seconds * cell_->control.rate);
+  (void)loop_->observe(cycles, 600s, [this, &sto_cycle](const cdpr_DriveState& state) {
+    on_cycle(state);
+    if (state.sto) sto_cycle = state.cycle;
+    return sto_cycle.has_value();
+  });
+  return sto_cycle;
+}
+
 Reaction FaultScenario::observe(double seconds, int excluded_cable) {
   Reaction reaction;
   const auto total = static_cast<std::uint64_t>(seconds * cell_->control.rate);

@@ -116,6 +116,9 @@ class FaultScenario {
   void start_teleop(double vy, double seconds);
   void stop_teleop();
 
+  // Watches at most `seconds` of drive time until a DriveState reports STO; its cycle, if one did.
+  std::optional<std::uint64_t> wait_for_sto(double seconds);
+
   // Observes `seconds` of drive time after the fault and measures the reaction. Cable
   // `excluded_cable` (0-based, e.g. a broken one) is left out of the slack check.
   Reaction observe(double seconds, int excluded_cable = -1);

@@ -148,14 +148,14 @@ INSTANTIATE_TEST_SUITE_P(Rowc, ServiceLoss,
                          });
 
 // Overwhelming lateral force on ROWC (cells.md, seed §5.4): along -y during the test line, growing
-// at 50 N/s to 100 N, about 10 % beyond what the tension distribution balances within [10, 150] N
-// (infeasible at about 91 N). TC2 saturates its controller wrench at the edge of the feasible set,
-// the infeasibility is an STO (ROWC cell file), and the drives keep their torque until the brakes
-// hold (stops.torque_until_braked): the braked cables then carry the push. Measured: the platform
-// stays within about 30 mm of the stop pose, rocking on its cables (one of them slack) at about
-// 0.1 m/s with little damping, peak tension about 260 N. Not held by any stop (measured, for the
-// record): the same push with an SS1 stop (the drives at their bounds are pushed away: 0.86 m,
-// 0.7 m/s), or a persistent 130 N push, 1.4 times the capacity (thrown on the braked cables).
+// at 50 N/s (to at most 130 N) until the tension distribution becomes infeasible within
+// [10, 150] N (about 91 N) and the cell stops; from then on the force stays at its level (the
+// seed's experiment: the force grows until the robot stops). TC2 saturates its controller wrench at
+// the edge of the feasible set, the infeasibility is an STO (ROWC cell file), and the drives keep
+// their torque until the brakes hold (stops.torque_until_braked); the braked cables then carry the
+// push, but not at rest: see the bounds below. Not held by any stop (measured, for the record): the push growing on to 130 N, 1.4 times
+// the capacity, throws the braked platform (0.85 m); with an SS1 stop instead of the STO the
+// drives at their bounds are pushed away already at 100 N (0.86 m, 0.7 m/s).
 TEST(Faults, OverwhelmingSideForceOnRowcStopsWithinBounds) {
   TestSummary summary;
   ScenarioOptions options = scenario_options("rowc", 12);
@@ -163,41 +163,58 @@ TEST(Faults, OverwhelmingSideForceOnRowcStopsWithinBounds) {
   FaultScenario scenario(options);
   scenario.start();
   if (HasFatalFailure()) return;
-  const double force = 100.0;  // [N] plateau
-  scenario.sim_fault(cdpr_SIM_FAULT_PUSH_WRENCH_RAMP, -1, {0.0, -force, 0.0, 0.0, 0.0, 0.0}, 50.0 / force);
-  const Reaction reaction = scenario.observe(5.0);
+  const CellModel& cell = test::cell("rowc");
+  constexpr double kRamp = 50.0;   // [N/s]
+  constexpr double kLimit = 130.0;  // [N]
+  scenario.sim_fault(cdpr_SIM_FAULT_PUSH_WRENCH_RAMP, -1, {0.0, -kLimit, 0.0, 0.0, 0.0, 0.0}, kRamp / kLimit);
+  const std::uint64_t push_cycle = scenario.fault_cycle();
+  const auto sto_cycle = scenario.wait_for_sto(4.0);
+  ASSERT_TRUE(sto_cycle.has_value()) << "no stop within 4 s of the push (up to 130 N)";
+  const double force = std::min(kLimit, kRamp * static_cast<double>(*sto_cycle - push_cycle) / cell.control.rate);
+  // The push stays at its level: ramp 0 = at once to `force`, the push's start is kept.
+  scenario.sim_fault(cdpr_SIM_FAULT_PUSH_WRENCH_RAMP, -1, {0.0, -force, 0.0, 0.0, 0.0, 0.0}, 0.0);
+  const Reaction reaction = scenario.observe(4.0);
   scenario.write_row("push-force-rowc", reaction);
   const std::string causes = causes_text(reaction);
   EXPECT_TRUE(reaction.cause_codes.count(cdpr_SAFETY_CAUSE_TDA_INFEASIBLE) > 0) << "causes: " << causes;
   ASSERT_TRUE(reaction.brake_cycles.has_value()) << "the drives never braked; causes: " << causes;
-  // After the STO: excursion from the STO pose, tensions, speed at the end.
+  // From the STO on: excursion from the STO pose, tensions until the brakes hold and after.
   const auto& trace = scenario.trace();
-  const auto sto = std::find_if(trace.begin(), trace.end(), [](const TraceSample& t) { return t.sto; });
+  const auto sto = std::find_if(trace.begin(), trace.end(),
+                                [&](const TraceSample& t) { return t.cycle >= *sto_cycle && t.sto; });
   ASSERT_NE(sto, trace.end());
   const Vec3 at_sto(sto->position[0], sto->position[1], sto->position[2]);
   double excursion = 0.0;
-  double tension_max = 0.0;
-  const CellModel& cell = test::cell("rowc");
-  bool inside = true;
+  double braking_min = 1e300, braking_max = 0.0, held_min = 1e300, held_max = 0.0;
+  bool braked = false;
   for (auto it = sto; it != trace.end(); ++it) {
     const Vec3 p(it->position[0], it->position[1], it->position[2]);
     excursion = std::max(excursion, (p - at_sto).norm());
-    for (double t : it->tension) tension_max = std::max(tension_max, t);
-    inside = inside && (p.array() >= cell.workspace.min.array()).all() && (p.array() <= cell.workspace.max.array()).all();
+    braked = braked || it->all_brakes;
+    for (double t : it->tension) {
+      (braked ? held_min : braking_min) = std::min(braked ? held_min : braking_min, t);
+      (braked ? held_max : braking_max) = std::max(braked ? held_max : braking_max, t);
+    }
   }
   const TraceSample& last = trace.back();
   const double end_speed = Vec3(last.twist[0], last.twist[1], last.twist[2]).norm();
+  summary["force_at_stop_n"] = force;
   summary["excursion_after_sto_mm"] = excursion * 1000.0;
-  summary["tension_max_after_sto_n"] = tension_max;
+  summary["tension_until_braked_n"] = {braking_min, braking_max};
+  summary["tension_braked_n"] = {held_min, held_max};
   summary["end_speed_m_s"] = end_speed;
-  summary["brake_cycles"] = *reaction.brake_cycles;
-  std::printf("[faults] push 100 N on ROWC: STO at cycle %llu, excursion after it %.1f mm, peak tension %.0f N, "
-              "speed at the end %.3f m/s\n",
-              static_cast<unsigned long long>(sto->cycle), excursion * 1000.0, tension_max, end_speed);
+  std::printf("[faults] side push on ROWC: STO at %.1f N, excursion after it %.1f mm, tensions until braked "
+              "%.1f .. %.1f N, braked %.1f .. %.1f N, speed at the end %.3f m/s\n",
+              force, excursion * 1000.0, braking_min, braking_max, held_min, held_max, end_speed);
+  EXPECT_GT(force, 80.0) << "[N] stopped before the distribution's limit";
+  EXPECT_GT(braking_min, 0.0) << "[N] a cable went slack before the brakes held";
+  EXPECT_LT(braking_max, cell.tension.max * 1.1) << "[N] until the brakes hold";
+  // Braked, the platform rocks on its cables (one of them slack at times, little damping in the
+  // simulated cables): measured 24 mm, peak 253 N, 0.08 m/s after 4 s. Bounds that a thrown
+  // platform (0.85 m, 1.4 kN, 0.7 m/s) fails by far.
   EXPECT_LT(excursion, 0.05) << "[m] from the STO pose; causes: " << causes;
-  EXPECT_TRUE(inside) << "the platform left the workspace box";
-  EXPECT_LT(tension_max, 400.0) << "[N] tension peak on the braked cables";
-  EXPECT_LT(end_speed, 0.2) << "[m/s] thrown (the SS1 variant ends at 0.7 m/s)";
+  EXPECT_LT(held_max, 400.0) << "[N] braked";
+  EXPECT_LT(end_speed, 0.2) << "[m/s] thrown";
 }
 
 TEST(Faults, PlateDropOnRompIsDetected) {

@@ -24,6 +24,8 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -335,11 +337,22 @@ TEST_P(ClosedLoopRomp, FollowsTheTestTrajectory) {
   SetpointPlayerOptions options{.hold_cycles = 500, .play_duration = c.seconds};
   if (pc3) options.oracle_payload_platform = cell.platform;
   SetpointPlayer player(probe, program, options);
+  const auto wall_start = std::chrono::steady_clock::now();
   player.start();
   ASSERT_TRUE(recorder.record_while_playing(player, std::chrono::seconds(60 + static_cast<int>(c.seconds * 8))))
       << "published " << player.published() << " setpoints";
   ASSERT_TRUE(recorder.run_until(player, *player.motion_end_cycle(), 60s))
       << "SimTruth up to " << recorder.last_truth_cycle << ", ControlStatus up to " << recorder.last_status_cycle;
+  // Lockstep speed: drive time (hold + motion) over wall time, sim + control + this setpoint player.
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  const double drive =
+      static_cast<double>(*player.motion_end_cycle() - *player.motion_start_cycle() + options.hold_cycles) /
+      cell.control.rate;
+  summary["drive_seconds"] = drive;
+  summary["wall_seconds"] = wall;
+  summary["lockstep_factor"] = drive / wall;
+  std::printf("[closed-loop] %s %s-%s: %.1f s of drive time in %.2f s wall: %.1fx real time\n", c.load, c.architecture,
+              c.controller, drive, wall, drive / wall);
   player.stop();
   summarize(summary, recorder);
   summary["player_realtime"] = player.realtime();
