@@ -102,6 +102,14 @@ TEST(Launcher, BadCellFileAndBadOptionsAreRefusedBeforeAnythingStarts) {
   EXPECT_EQ(exit_code(status), 2);
   EXPECT_NE(read_text(group.info("launcher-bad-option").stderr_log).find("--architecture 'PC9'"), std::string::npos);
 
+  spec = launcher_process(env, {"--pce-mass", "guess"});
+  spec.name = "launcher-bad-pce-mass";
+  group.start(spec);
+  status = group.wait_exit("launcher-bad-pce-mass", 60s);
+  EXPECT_EQ(exit_code(status), 2);
+  EXPECT_NE(read_text(group.info("launcher-bad-pce-mass").stderr_log).find("--pce-mass 'guess'"), std::string::npos)
+      << read_text(group.info("launcher-bad-pce-mass").stderr_log);
+
   spec = launcher_process(env, {"--lockstep", "--program", "romp-test-trajectory", "--repeat"});
   spec.name = "launcher-endless-repeat";
   group.start(spec);
@@ -196,6 +204,25 @@ TEST(Launcher, PlanListsTheServicesInStartOrder) {
   EXPECT_EQ(priority_of("trajectory"), "37");
   EXPECT_EQ(priority_of("estimation"), "37");
   EXPECT_EQ(priority_of("gateway"), "");
+
+  // Control overrides reach cdpr-control: PCE on PC3's payload estimate.
+  group.start([&] {
+    launch::ProcessSpec spec = launcher_process(env, {"--print-plan", "--json", "--architecture", "PCE", "--pce-mass",
+                                                      "estimate", "--run-dir", (env.log_directory() / "plan-pce").string()});
+    spec.name = "launcher-pce";
+    return spec;
+  }());
+  ASSERT_EQ(exit_code(group.wait_exit("launcher-pce", 60s)), 0);
+  const std::string pce_text = read_text(group.info("launcher-pce").stdout_log);
+  const nlohmann::json pce = nlohmann::json::parse(pce_text.substr(pce_text.find('{')));
+  std::vector<std::string> control_arguments;
+  for (const auto& service : pce["services"]) {
+    if (service["name"] == "control") control_arguments = service["arguments"].get<std::vector<std::string>>();
+  }
+  const auto flag = std::find(control_arguments.begin(), control_arguments.end(), "--pce-mass");
+  ASSERT_NE(flag, control_arguments.end());
+  ASSERT_NE(flag + 1, control_arguments.end());
+  EXPECT_EQ(*(flag + 1), "estimate");
 }
 
 TEST(Launcher, CtrlCStopsAnInteractiveRunWithNothingLeftBehind) {

@@ -72,13 +72,43 @@ TEST(PartTracker, UnsettledEstimatesArePublishedAtTheTimeoutAndFlagged) {
   for (; cycle < 500; ++cycle) ASSERT_FALSE(step(tracker, cycle, 366.0, false, pose));
   const std::uint64_t pick = cycle;
   std::optional<PartRecord> record;
-  for (; cycle < pick + 10 * 500 && !record; ++cycle) {
+  const auto horizon = static_cast<std::uint64_t>((PartTracker::Options{}.timeout + 2.0) * kRate);
+  for (; cycle < pick + horizon && !record; ++cycle) {
     const double t = static_cast<double>(cycle - pick) / kRate;
     record = step(tracker, cycle, 488.0 + 30.0 * std::sin(2.0 * std::numbers::pi * 1.5 * t), true, pose);  // swinging
   }
   ASSERT_TRUE(record);
   EXPECT_FALSE(record->mass_settled);
   EXPECT_NEAR(static_cast<double>(cycle - 1 - pick) / kRate, PartTracker::Options{}.timeout, 0.01);
+}
+
+// The plate swings past the timeout (an unsettled pick record), then the estimate settles during
+// the carry: the place record carries the settled mass.
+TEST(PartTracker, APlaceAfterAnUnsettledPickCarriesTheEstimateThatSettledLater) {
+  const CellModel& cell = test::cell("romp");
+  PartTracker tracker(cell, kRate);
+  const Pose pose = at_first_plate(cell);
+  std::uint64_t cycle = 1;
+  for (; cycle < 500; ++cycle) ASSERT_FALSE(step(tracker, cycle, 366.0, false, pose));
+  const std::uint64_t pick = cycle;
+  const auto swing_end = pick + static_cast<std::uint64_t>((PartTracker::Options{}.timeout + 1.0) * kRate);
+  std::optional<PartRecord> picked;
+  for (; cycle < swing_end + 2 * 500; ++cycle) {
+    const double t = static_cast<double>(cycle - pick) / kRate;
+    // (the magnets hold at the pick cycle; the estimate takes the plate up after it)
+    const double mass = cycle == pick ? 366.0
+                        : cycle < swing_end ? 488.0 + 30.0 * std::sin(2.0 * std::numbers::pi * 1.5 * t)
+                                            : 488.0;
+    if (auto r = step(tracker, cycle, mass, true, pose)) picked = r;
+  }
+  ASSERT_TRUE(picked);
+  EXPECT_FALSE(picked->mass_settled);
+  EXPECT_GT(picked->mass, 0.0);
+  const std::optional<PartRecord> placed = step(tracker, cycle++, 488.0, false, pose);
+  ASSERT_TRUE(placed);
+  EXPECT_EQ(placed->kind, PartEventKind::kPlaced);
+  EXPECT_TRUE(placed->mass_settled);
+  EXPECT_NEAR(placed->mass, 122.0, 1e-9);
 }
 
 TEST(PartTracker, PlaceAfterThePickEndsThePartAndRestartsTheReference) {

@@ -76,6 +76,8 @@ void add_control_options(CLI::App& app, ControlServiceOptions& options) {
   app.add_option("--tda", options.tda, "barycenter|sotda|closed-form|closed-form-improved|pinv (TC1, TC2)");
   app.add_option("--nu", options.nu, "SOTDA intermediate solution nu in [0, 1)");
   app.add_option("--known-mass", options.known_mass, "[kg] total moving mass known to PC2+, PCE, TC1, TC2");
+  app.add_option("--pce-mass", options.pce_mass,
+                 "PCE: known (on PC2+, the known mass) or estimate (on PC3, the payload estimate); default known");
   app.add_option("--calibration", options.calibration_file, "calibration file (pre-tensions, home motor angles)");
 }
 
@@ -85,6 +87,9 @@ void validate_overrides(const ControlServiceOptions& options) {
   if (options.tda) (void)parse_tda(*options.tda);
   if (options.nu && !(*options.nu >= 0.0 && *options.nu < 1.0)) {
     throw std::invalid_argument("--nu: " + std::to_string(*options.nu) + ", expected 0 <= nu < 1");
+  }
+  if (options.pce_mass && *options.pce_mass != "known" && *options.pce_mass != "estimate") {
+    throw std::invalid_argument("--pce-mass: '" + *options.pce_mass + "', expected known or estimate");
   }
   if (options.known_mass && !(*options.known_mass > 0.0)) {
     throw std::invalid_argument("--known-mass: " + std::to_string(*options.known_mass) + " kg, expected > 0");
@@ -96,6 +101,7 @@ ControlCycleOptions cycle_options(const ControlServiceOptions& options, const Ce
   ControlCycleOptions out;
   if (options.architecture) out.architecture = parse_architecture(*options.architecture);
   if (options.controller) out.controller = parse_controller(*options.controller);
+  if (options.pce_mass) out.pce_mass_source = *options.pce_mass == "estimate" ? MassSource::kEstimate : MassSource::kKnown;
   if (options.tda || options.nu) {
     TdaSettings tda = cell.control.tda;
     if (options.tda) tda.method = parse_tda(*options.tda);

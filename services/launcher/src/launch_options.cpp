@@ -49,6 +49,7 @@ void add_launch_options(CLI::App& app, LaunchOptions& options) {
   app.add_option("--tda", options.tda, "tension distribution override: barycenter|sotda|closed-form|closed-form-improved|pinv");
   app.add_option("--nu", options.nu, "SOTDA intermediate solution nu in [0, 1)");
   app.add_option("--known-mass", options.known_mass, "[kg] total moving mass known to PC2+, PCE, TC1, TC2");
+  app.add_option("--pce-mass", options.pce_mass, "PCE: known (on PC2+) or estimate (on PC3: the payload estimate)");
   app.add_option("--estimator-model", options.estimator_model, "payload estimator model override: points|pulleys");
   app.add_option("--estimator-source", options.estimator_source, "payload tension source override: sensors|torques|raw-torques");
   app.add_option("--calibration", options.calibration_file, "calibration file given to every service")
@@ -88,6 +89,7 @@ void validate(const LaunchOptions& options) {
   check_choice("--architecture", options.architecture,
                std::array<std::string_view, 7>{"PC1", "PC2", "PC2+", "PC3", "PCE", "TC1", "TC2"});
   check_choice("--controller", options.controller, std::array<std::string_view, 2>{"PD", "SML"});
+  check_choice("--pce-mass", options.pce_mass, std::array<std::string_view, 2>{"known", "estimate"});
   check_choice("--tda", options.tda,
                std::array<std::string_view, 5>{"barycenter", "sotda", "closed-form", "closed-form-improved", "pinv"});
   check_choice("--estimator-model", options.estimator_model, std::array<std::string_view, 2>{"points", "pulleys"});

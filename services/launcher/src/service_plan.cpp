@@ -92,6 +92,7 @@ std::vector<ServiceLaunch> service_plan(const LaunchOptions& options, const Plan
   add(control.arguments, "--tda", options.tda);
   add(control.arguments, "--nu", options.nu);
   add(control.arguments, "--known-mass", options.known_mass);
+  add(control.arguments, "--pce-mass", options.pce_mass);
   plan.push_back(std::move(control));
 
   ServiceLaunch trajectory{"trajectory", "cdpr-trajectory", common("trajectory")};

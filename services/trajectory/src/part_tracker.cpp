@@ -36,7 +36,10 @@ void PartTracker::on_payload(const PayloadSample& sample) {
     return;
   }
   const auto stable = static_cast<std::uint64_t>(std::llround(options_.stable_time * rate_));
-  if (sample.cycle >= run_start_->cycle + stable) settled_ = true;
+  if (sample.cycle >= run_start_->cycle + stable) {
+    settled_ = true;
+    settled_sample_ = sample;
+  }
 }
 
 void PartTracker::start_pick(std::uint64_t cycle, std::int64_t stamp_ns, const Pose& pose, int line) {
@@ -60,16 +63,18 @@ void PartTracker::start_pick(std::uint64_t cycle, std::int64_t stamp_ns, const P
   pick_published_ = false;
   run_start_.reset();
   settled_ = false;
+  settled_sample_.reset();
 }
 
 void PartTracker::estimate(PartRecord& record) const {
-  if (!before_ || !latest_ || latest_->cycle <= before_->cycle) return;
-  const double m = latest_->mass - before_->mass;
+  const std::optional<PayloadSample>& after = settled_ ? settled_sample_ : latest_;
+  if (!before_ || !after || after->cycle <= before_->cycle) return;
+  const double m = after->mass - before_->mass;
   if (!(m > 0.0) || !std::isfinite(m)) return;
   record.mass = m;
   record.mass_estimated = true;
   record.mass_settled = settled_;
-  record.center_of_mass = (latest_->mass * latest_->center_of_mass - before_->mass * before_->center_of_mass) / m;
+  record.center_of_mass = (after->mass * after->center_of_mass - before_->mass * before_->center_of_mass) / m;
 }
 
 std::optional<PartRecord> PartTracker::poll_pick(std::uint64_t cycle) {
@@ -84,7 +89,8 @@ std::optional<PartRecord> PartTracker::poll_pick(std::uint64_t cycle) {
 std::optional<PartRecord> PartTracker::finish(std::uint64_t cycle, std::int64_t stamp_ns, const Pose& pose,
                                               bool commanded_on, int line) {
   if (!current_) return std::nullopt;
-  if (!pick_published_) {
+  // The pick's estimate, or a settled one that came after an unsettled pick record.
+  if (!pick_published_ || (settled_ && !current_->mass_settled)) {
     estimate(*current_);
     pick_published_ = true;
   }

@@ -37,6 +37,7 @@ struct ControlServiceOptions {
   std::optional<std::string> tda;           // barycenter|sotda|closed-form|...
   std::optional<double> nu;                 // SOTDA intermediate solution
   std::optional<double> known_mass;         // [kg] total moving mass for PC2+ / PCE / TC1 / TC2
+  std::optional<std::string> pce_mass;      // PCE: known (on PC2+) | estimate (on PC3: PayloadEstimate)
   std::string calibration_file;             // calibration file (pre-tensions, home angles)
 };
 

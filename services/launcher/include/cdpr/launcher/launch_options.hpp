@@ -44,6 +44,7 @@ struct LaunchOptions {
   std::optional<std::string> tda;
   std::optional<double> nu;
   std::optional<double> known_mass;          // [kg] total moving mass for PC2+/PCE/TC1/TC2
+  std::optional<std::string> pce_mass;       // cdpr-control --pce-mass known|estimate
   std::optional<std::string> estimator_model;   // cdpr-estimation --model
   std::optional<std::string> estimator_source;  // cdpr-estimation --source
   std::string calibration_file;              // calibration file given to every service

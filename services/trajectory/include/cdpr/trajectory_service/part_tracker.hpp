@@ -7,7 +7,8 @@
 // estimate before the pick to the first settled one after it, i.e. once the valid estimates (from
 // `settle` after the pick on) have stayed within `stable_band` of each other for `stable_time`
 // (the lift's inertial forces and the filter's transient gone: a snapshot during the lift read
-// 214 kg for a 122 kg plate), or the last one at the timeout (then flagged as not settled).
+// 214 kg for a 122 kg plate), or the last one at the timeout (then flagged as not settled; the
+// place or drop record then carries the settled estimate if one came later).
 // Pure logic (no DDS, no I/O); called on events, never per cycle with allocation.
 
 #include <cstdint>
@@ -50,7 +51,9 @@ class PartTracker {
     double stable_time = 0.3;   // [s] the valid estimates within stable_band for this long
     double stable_band = 0.01;  // [-] of the total mass (at least min_stable_band)
     double min_stable_band = 3.0;  // [kg] (force-sensor noise: the ROMP estimate's std is ~1 kg)
-    double timeout = 8.0;       // [s] after the pick: publish with what is known
+    // [s] after the pick: publish with what is known. Long enough for a lift and a carry to the
+    // first rest (the built-in pick-and-place program first dwells about 10 s after a pick).
+    double timeout = 20.0;
   };
   PartTracker(const CellModel& cell, double rate_hz, Options options);
   explicit PartTracker(const CellModel& cell, double rate_hz) : PartTracker(cell, rate_hz, Options{}) {}
@@ -91,6 +94,7 @@ class PartTracker {
   std::optional<PayloadSample> latest_;  // last valid estimate
   std::optional<PayloadSample> run_start_;  // first estimate of the current run within the band
   bool settled_ = false;                 // the current pick's estimate has settled
+  std::optional<PayloadSample> settled_sample_;  // the estimate that completed the stable run
   std::optional<PartRecord> current_;    // the part on the magnets
   bool pick_published_ = true;
   std::uint64_t next_id_ = 1;
