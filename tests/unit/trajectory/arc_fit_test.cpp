@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <set>
 #include <string>
 
 #include "cdpr/test/test_cells.hpp"
@@ -135,6 +136,10 @@ TEST(ArcFit, AChordCircleRunsAtTheFeedWithinTheTolerance) {
   double max_speed = 0.0;
   double worst = 0.0;
   double time_on_circle = 0.0;
+  int worst_line_offset = 0;
+  int previous_line = 0;
+  bool lines_monotonic = true;
+  std::set<int> lines;
   TrajectorySample s;
   TrajectorySample prev;
   tr.sample(0.0, prev);
@@ -148,15 +153,28 @@ TEST(ArcFit, AChordCircleRunsAtTheFeedWithinTheTolerance) {
     ASSERT_LE((s.twist.head<3>() - prev.twist.head<3>()).norm(),
               cell.motion.linear_acceleration * dt * 1.01 + 1e-9) << "t=" << t;
     prev = s;
-    // Distance to the programmed polyline (the approach line and the chords).
+    // Distance to the programmed polyline (the approach line and the chords), and the line of
+    // the nearest one (polyline segment k is program line k + 2).
     const Vec3& x = s.pose.position;
     double dist = 1e9;
+    int nearest_line = 0;
     for (std::size_t k = 0; k < polyline.size() - 1; ++k) {
       const Vec3 ab = polyline[k + 1] - polyline[k];
       const double f = std::clamp((x - polyline[k]).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-      dist = std::min(dist, (x - (polyline[k] + f * ab)).norm());
+      const double d = (x - (polyline[k] + f * ab)).norm();
+      if (d < dist) {
+        dist = d;
+        nearest_line = static_cast<int>(k) + 2;
+      }
     }
     worst = std::max(worst, dist);
+    // The reported line is the chord being run (within one line at the chord ends).
+    if (s.line > 0) {
+      worst_line_offset = std::max(worst_line_offset, std::abs(s.line - nearest_line));
+      lines_monotonic = lines_monotonic && s.line >= previous_line;
+      previous_line = s.line;
+      lines.insert(s.line);
+    }
     if (x.z() > 0.8 + 1e-4 || std::abs(x.x() - 1.5) > 1e-4) time_on_circle += dt;
   }
   std::printf("[arc-fit] chord circle: %.2f s on the circle (%.2f s at the feed), max speed %.4f m/s, "
@@ -166,6 +184,9 @@ TEST(ArcFit, AChordCircleRunsAtTheFeedWithinTheTolerance) {
   EXPECT_LE(max_speed, 0.1 * 1.001);
   EXPECT_LT(time_on_circle, 1.25 * circumference / 0.1);
   EXPECT_LE(worst, 1e-4 * (1.0 + 1e-6));
+  EXPECT_LE(worst_line_offset, 1) << "the line reported along the arcs is the chord's";
+  EXPECT_TRUE(lines_monotonic);
+  EXPECT_GE(lines.size(), v.size() - 1) << "every chord's line is reported while it runs";
 }
 
 }  // namespace

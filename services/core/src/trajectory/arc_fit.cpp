@@ -117,6 +117,16 @@ void fit_arcs(std::span<const PlanStep> steps, std::vector<PlanStep>& merged, st
                            first.segment.rotation_start, first.segment.rotation_start, first.segment.tool_start,
                            first.segment.tool_start, AngularScale{}, first.segment.line);
     arc.blend_tolerance = last.blend_tolerance;
+    // Where each chord's line begins along the arc (chord lengths scaled to the arc length).
+    double chords = 0.0;
+    for (int k = i; k < i + fitted; ++k) chords += steps[static_cast<std::size_t>(k)].segment.length;
+    arc.line_marks.clear();
+    double along = 0.0;
+    for (int k = i; k < i + fitted; ++k) {
+      const PlanStep& chord = steps[static_cast<std::size_t>(k)];
+      arc.line_marks.push_back(LineMark{arc.segment.length * along / chords, chord.line});
+      along += chord.segment.length;
+    }
     merged.push_back(arc);
     origin.push_back(i);
     i += fitted;

@@ -79,6 +79,7 @@ PlanReport plan_steps(std::span<const PlanStep> steps, const Pose& start_pose, d
   out.elements.clear();
   out.pieces.clear();
   out.events.clear();
+  out.line_marks.clear();
 
   // 1. Segments, corner actions, synchronized events.
   std::vector<SegmentInfo> info;
@@ -100,6 +101,9 @@ PlanReport plan_steps(std::span<const PlanStep> steps, const Pose& start_pose, d
         if (st.duration && last >= 0) stop_after[static_cast<std::size_t>(last)] = 1;
         out.segments.push_back(st.segment);
         out.segments.back().line = st.line;
+        out.segments.back().marks_begin = static_cast<int>(out.line_marks.size());
+        out.line_marks.insert(out.line_marks.end(), st.line_marks.begin(), st.line_marks.end());
+        out.segments.back().marks_end = static_cast<int>(out.line_marks.size());
         info.push_back({i, st.limits, st.blend_tolerance, st.duration});
         stop_after.push_back(st.duration || !(st.blend_tolerance > 0.0) ? 1 : 0);
         const int idx = static_cast<int>(out.segments.size()) - 1;

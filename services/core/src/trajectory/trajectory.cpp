@@ -52,6 +52,7 @@ void Trajectory::sample_piece(int index, double t, TrajectorySample& out) const 
   PathPoint pt;
   SCurveState s{};
   int element = -1;
+  double local = 0.0;  // parameter within the element
   if (piece.element_begin == piece.element_end) {
     // Hold at the end of the previous element (or at the start pose).
     if (piece.element_begin == 0) {
@@ -66,7 +67,8 @@ void Trajectory::sample_piece(int index, double t, TrajectorySample& out) const 
       return;
     }
     element = piece.element_begin - 1;
-    evaluate_element(element, elements[static_cast<std::size_t>(element)].length, pt);
+    local = elements[static_cast<std::size_t>(element)].length;
+    evaluate_element(element, local, pt);
   } else {
     s = piece.profile.sample(t - piece.t0);
     // Element containing s.
@@ -76,7 +78,8 @@ void Trajectory::sample_piece(int index, double t, TrajectorySample& out) const 
                                [](double value, const PathElement& el) { return value < el.offset; });
     element = static_cast<int>(std::distance(elements.begin(), it == first ? first : std::prev(it)));
     const PathElement& el = elements[static_cast<std::size_t>(element)];
-    evaluate_element(element, s.p - el.offset, pt);
+    local = s.p - el.offset;
+    evaluate_element(element, local, pt);
   }
   const double sd = s.v;
   const double sdd = s.a;
@@ -96,7 +99,17 @@ void Trajectory::sample_piece(int index, double t, TrajectorySample& out) const 
   if (el.blend && (piece.element_begin == piece.element_end || s.p - el.offset >= el.half_length)) {
     seg += 1;
   }
-  out.line = segments[static_cast<std::size_t>(seg)].line;
+  const PathSegment& segment = segments[static_cast<std::size_t>(seg)];
+  out.line = segment.line;
+  if (segment.marks_end > segment.marks_begin) {
+    // The segment's own parameter: interior elements from their start, blends across the corner.
+    double s_seg = el.segment_begin + local;
+    if (el.blend) s_seg = seg == el.segment ? segment.length - el.half_length + local : local - el.half_length;
+    const auto first = line_marks.begin() + segment.marks_begin;
+    const auto last = line_marks.begin() + segment.marks_end;
+    const auto it = std::upper_bound(first, last, s_seg, [](double value, const LineMark& m) { return value < m.s; });
+    if (it != first) out.line = std::prev(it)->line;
+  }
 }
 
 void Trajectory::sample(double t, TrajectorySample& out) const {

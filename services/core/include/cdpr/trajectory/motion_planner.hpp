@@ -45,6 +45,7 @@ struct PlanStep {
   PathLimits limits;
   double blend_tolerance = 0.0;      // [m] corner towards the next motion; <= 0: exact stop
   std::optional<double> duration;    // [s] prescribed duration (exact stop at both ends)
+  std::vector<LineMark> line_marks;  // arc fitted from chords: where each chord's line begins
   // kDwell
   double dwell = 0.0;                // [s]
   // kEvent

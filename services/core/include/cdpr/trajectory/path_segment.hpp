@@ -60,6 +60,10 @@ struct PathSegment {
   double position_length = 0.0;  // [m] arc length of the position curve
   double length = 0.0;           // [m] path-parameter length
   int line = 0;                  // program line (0 = none)
+  // An arc fitted from chords (arc_fit.hpp): Trajectory::line_marks[marks_begin, marks_end) give
+  // the line of each chord along it; an empty range: `line` throughout.
+  int marks_begin = 0;
+  int marks_end = 0;
 
   // Evaluates every derivative at s in [0, length] (clamped).
   void evaluate(double s, PathPoint& out) const;

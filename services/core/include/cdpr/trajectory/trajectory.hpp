@@ -74,6 +74,12 @@ struct TrajectorySample {
   IoState io;                             // outputs in force at this time
 };
 
+// Where a program line begins along a segment fitted from several lines (arc_fit.hpp).
+struct LineMark {
+  double s = 0.0;  // [m] segment path parameter
+  int line = 0;
+};
+
 class Trajectory {
  public:
   std::string name;
@@ -84,6 +90,7 @@ class Trajectory {
   std::vector<PathElement> elements;
   std::vector<TimedPiece> pieces;
   std::vector<TrajectoryEvent> events;  // sorted by time
+  std::vector<LineMark> line_marks;     // per segment [marks_begin, marks_end), sorted by s
   int line_count = 0;                   // lines of the source program
 
   [[nodiscard]] double duration() const { return pieces.empty() ? 0.0 : pieces.back().t0 + pieces.back().duration; }
