@@ -77,7 +77,7 @@ using nlohmann::json;
 constexpr double kRateHz = 500.0;                 // [Hz] ROMP drive rate (cell file default)
 constexpr double kMinDisplacement = 0.005;        // [m] joystick drag: at least this far along +x
 constexpr double kRestSpeed = 0.005;              // [m/s] "at rest" after the e-stop; "moving" before the release
-constexpr int kTeleopLeaseMs = 1000;              // [ms] the gateway's teleop lease in this test (see Cell::start)
+constexpr int kTeleopLeaseMs = 3000;              // [ms] the gateway's teleop lease in this test (see Cell::start)
 constexpr double kMaxStopDistance = 0.05;         // [m] travel after the dead-man release: at <= 0.1 m/s, the
                                                   //     release message's stop ramp (the release is an input, not
                                                   //     a stall: the lease does not delay it)
@@ -271,8 +271,10 @@ class HmiE2e : public ::testing::Test {
     // The headless browser renders in software on the 2 cores it shares with the cell, and its main
     // thread (which also sends the teleop stream) stalls for several hundred milliseconds at times:
     // with the gateway's default 250 ms lease the cell stopped and restarted under the stick 6 times
-    // in a 9 s drag. An operator's panel PC draws with its GPU and keeps the default; here the lease
-    // (and the bridge's repetition of held input) is kTeleopLeaseMs.
+    // in a 9 s drag, and a 1 s lease still timed out twice in a 25 s drag of a clean-clone CI run
+    // (the motion then stayed idle under the held stick). An operator's panel PC draws with its GPU
+    // and keeps the default; here the lease (and the bridge's repetition of held input) is
+    // kTeleopLeaseMs.
     std::vector<std::string> arguments{mode, "--port", std::to_string(c.port), "--tokens", tokens.string(),
                                        "--run-dir", c.run_dir.string(), "--teleop-lease-timeout-ms",
                                        std::to_string(kTeleopLeaseMs)};

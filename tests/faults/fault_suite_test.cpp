@@ -75,9 +75,13 @@ TEST_P(ServiceLoss, StopsSafelyAndRecovers) {
     EXPECT_LE(*reaction.brake_cycles, 5u + 25u + 30u) << "[cycles] DriveCommand watchdog (5) + brake delay (25)";
   }
   EXPECT_LT(reaction.travel, 0.15) << "[m] travel after the fault; causes: " << causes;
-  // ROWC: the lower cables go slack during the 30 ms brake delay after an STO (README): not asserted.
-  if (std::string(c.cell) == "romp") {
-    EXPECT_FALSE(reaction.slack) << "slack cable on ROMP; causes: " << causes;
+  // No slack on either cell: ROWC's drives keep their torque until the brakes hold
+  // (stops.torque_until_braked; torque off at once let its lower cables go slack within the 30 ms
+  // brake delay). ROWC's tensions stay below t_max; killing cdpr-control dips the lowest to about
+  // 7 N (t_min 10 N, slack alarm 5 N) while the drives hold the last command for 5 cycles.
+  EXPECT_FALSE(reaction.slack) << "slack cable; causes: " << causes;
+  if (std::string(c.cell) == "rowc") {
+    EXPECT_LE(reaction.tension_max, test::cell("rowc").tension.max) << "[N] above t_max; causes: " << causes;
   }
   for (const std::string& down : reaction.services_down) {
     EXPECT_EQ(down, c.service) << "another service went down after the fault";

@@ -79,7 +79,11 @@ struct DdsCellBridge::Impl {
   CommandResult io(const hmi::IoCommand& input);
   CommandResult write_motion(cdpr_MotionRequestKind kind, const std::string& operator_id,
                              std::string_view program_name = {}, std::string_view program_text = {},
-                             const Pose* target = nullptr);
+                             const Pose* target = nullptr, std::uint64_t* request_id = nullptr);
+  // A TELEOP_ON that cdpr-trajectory refused (MotionStatus answer) is sent again with the next
+  // dead-man input: e.g. after a lease timeout the operator's next input comes while the cell is
+  // still decelerating from the stop, or before the new TeleopCommand has arrived.
+  void check_teleop_answer(const cdpr_MotionStatus& status);
   std::uint64_t next_request_id() { return request_id_.fetch_add(1); }
 
   DdsBridgeOptions options;
@@ -130,6 +134,7 @@ struct DdsCellBridge::Impl {
 
   std::mutex teleop_mutex;                          // serializes teleop inputs
   std::optional<std::uint64_t> teleop_session;      // session whose TELEOP_ON was sent
+  std::uint64_t teleop_on_request = 0;              // request id of that TELEOP_ON (0: none)
   // The TeleopCommand stream: the last sample written, repeated by the bridge thread while its
   // dead-man is held and its HMI input is younger than options.teleop_hold (teleop_mutex).
   cdpr_TeleopCommand teleop_last{};
@@ -255,6 +260,7 @@ void DdsCellBridge::Impl::take_inputs() {
   if (motion_reader.take_latest(motion_sample).count > 0) {
     have_motion = true;
     publish_program_of_status();
+    check_teleop_answer(*motion_sample);
   }
   inputs.motion = have_motion ? motion_sample.get() : nullptr;
   {
@@ -262,6 +268,17 @@ void DdsCellBridge::Impl::take_inputs() {
     inputs.motion_target = motion_target;
     inputs.motion_homing = motion_homing;
   }
+}
+
+void DdsCellBridge::Impl::check_teleop_answer(const cdpr_MotionStatus& status) {
+  const std::lock_guard lock(teleop_mutex);
+  if (teleop_on_request == 0 || status.last_request_id != teleop_on_request) return;
+  if (!status.last_request_accepted) {
+    spdlog::warn("gateway: teleop on for '{}' refused by cdpr-trajectory ({}): sent again with the next input",
+                 teleop_last.operator_id, dds::view(status.last_request_reason));
+    teleop_session.reset();
+  }
+  teleop_on_request = 0;  // answered
 }
 
 void DdsCellBridge::Impl::publish_program_of_status() {
@@ -423,9 +440,10 @@ std::optional<CommandResult> DdsCellBridge::Impl::unavailable(const dds::WriterB
 
 CommandResult DdsCellBridge::Impl::write_motion(cdpr_MotionRequestKind kind, const std::string& operator_id,
                                                 std::string_view program_name, std::string_view program_text,
-                                                const Pose* target) {
+                                                const Pose* target, std::uint64_t* request_id) {
   dds::OwnedSample<cdpr_MotionRequest> request;
   request->request_id = next_request_id();
+  if (request_id != nullptr) *request_id = request->request_id;
   request->kind = kind;
   dds::assign_string(request->program_name, program_name);
   dds::assign_string(request->program_text, program_text);
@@ -450,10 +468,13 @@ CommandResult DdsCellBridge::Impl::teleop(const OperatorCommand& command, const 
   if (auto refused = unavailable(teleop_writer, "trajectory", true)) return *refused;
   if (input.dead_man() && teleop_session != command.issuer.session_id) {
     if (auto refused = unavailable(motion_writer, "trajectory", true)) return *refused;
-    if (auto result = write_motion(cdpr_MOTION_REQUEST_TELEOP_ON, name); result.status != CommandStatus::accepted) {
+    std::uint64_t id = 0;
+    if (auto result = write_motion(cdpr_MOTION_REQUEST_TELEOP_ON, name, {}, {}, nullptr, &id);
+        result.status != CommandStatus::accepted) {
       return result;
     }
     teleop_session = command.issuer.session_id;
+    teleop_on_request = id;
     spdlog::info("gateway: teleop on for '{}'", name);
   }
   cdpr_TeleopCommand sample{};
@@ -472,6 +493,7 @@ CommandResult DdsCellBridge::Impl::teleop(const OperatorCommand& command, const 
   teleop_write_time = now;
   if (!input.dead_man() && teleop_session) {
     teleop_session.reset();
+    teleop_on_request = 0;
     (void)write_motion(cdpr_MOTION_REQUEST_TELEOP_OFF, name);
     spdlog::info("gateway: teleop off for '{}'", name);
   }

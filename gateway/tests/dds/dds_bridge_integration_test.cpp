@@ -276,6 +276,57 @@ TEST(GatewayDdsBridge, SnapshotEstopAndViewerTeleopAgainstSimAndControl) {
     EXPECT_EQ(request->kind, cdpr_MOTION_REQUEST_TELEOP_OFF);
   }
 
+  // --- a refused TELEOP_ON is sent again with the next input --------------------------------------
+  // (after a lease timeout the operator's next input may reach cdpr-trajectory while the cell is
+  // still decelerating from the stop; the test answers as trajectory would: refused).
+  auto motion_statuses = probe.writer<cdpr_MotionStatus>();
+  ASSERT_TRUE(motion_statuses.wait_for_readers(1, kDiscoveryTimeout)) << "the gateway's MotionStatus reader";
+  ASSERT_TRUE(op.client->publish(4, gateway::testing::example_teleop(8, true)));
+  ASSERT_TRUE(motion_requests.wait_for_data(5s)) << "no TELEOP_ON for the new dead-man input";
+  std::uint64_t refused_id = 0;
+  {
+    dds::OwnedSample<cdpr_MotionRequest> on;
+    ASSERT_GT(motion_requests.take_latest(on).count, 0U);
+    ASSERT_EQ(on->kind, cdpr_MOTION_REQUEST_TELEOP_ON);
+    refused_id = on->request_id;
+  }
+  {
+    dds::OwnedSample<cdpr_MotionStatus> answer;
+    answer->state = cdpr_MOTION_STATE_IDLE;
+    answer->last_request_id = refused_id;
+    answer->last_request_accepted = false;
+    dds::assign_string(answer->last_request_reason, "teleop refused: teleop stopping (wait for the stop)");
+    ASSERT_EQ(motion_statuses.write(*answer), dds::WriteResult::ok);
+  }
+  // The bridge reads MotionStatus at its snapshot rate; the next input comes within the lease (250 ms).
+  std::this_thread::sleep_for(100ms);
+  ASSERT_TRUE(op.client->publish(4, gateway::testing::example_teleop(9, true)));
+  bool retried = false;
+  std::uint64_t retried_id = 0;
+  const auto retry_deadline = std::chrono::steady_clock::now() + 5s;
+  while (!retried && std::chrono::steady_clock::now() < retry_deadline) {
+    if (!motion_requests.wait_for_data(200ms)) continue;
+    std::array<dds::OwnedSample<cdpr_MotionRequest>, 8> requests;
+    const auto taken = motion_requests.take_all(std::span(requests));
+    for (std::size_t i = 0; i < taken.count; ++i) {  // every request (a TELEOP_OFF may follow at once)
+      if (requests[i]->kind == cdpr_MOTION_REQUEST_TELEOP_ON && requests[i]->request_id != refused_id) {
+        retried = true;
+        retried_id = requests[i]->request_id;
+      }
+    }
+  }
+  EXPECT_TRUE(retried) << "the refused TELEOP_ON was not sent again with the next dead-man input";
+  summary["teleop_on_retried_id"] = retried_id;
+  // Silence again: the lease times out, the stop and TELEOP_OFF follow; drain them.
+  const auto drain_deadline = std::chrono::steady_clock::now() + 3s;
+  while (std::chrono::steady_clock::now() < drain_deadline) {
+    std::array<cdpr_TeleopCommand, 64> taken{};
+    (void)teleop_commands.take_all(std::span(taken));
+    dds::OwnedSample<cdpr_MotionRequest> request;
+    (void)motion_requests.take_latest(request);
+    std::this_thread::sleep_for(100ms);
+  }
+
   // --- operator e-stop: SafetyRequest on DDS ------------------------------------------------------
   ASSERT_TRUE(safety_requests.wait_for_writers(1, kDiscoveryTimeout)) << "the gateway's SafetyRequest writer";
   ASSERT_TRUE(op.client->advertise(3, "/operator/safety", "cdpr.hmi.SafetyCommand"));
