@@ -38,9 +38,9 @@ std::string ten_thousand_lines() {
   return text;
 }
 
-void BM_ParsePlanCheck10kLines(benchmark::State& state) {
+// Parse + plan + workspace check of `text` on ROMP per iteration; the program's duration [s].
+void parse_plan_check(benchmark::State& state, const std::string& text) {
   const cdpr::CellModel& cell = cdpr::test::cell("romp");
-  const std::string text = ten_thousand_lines();
   double duration = 0.0;
   for (auto _ : state) {
     const cdpr::LoadedProgram p = cdpr::load_gcode_program(text, "bench.ngc", cell);
@@ -53,6 +53,8 @@ void BM_ParsePlanCheck10kLines(benchmark::State& state) {
   }
   state.counters["program_s"] = duration;
 }
+
+void BM_ParsePlanCheck10kLines(benchmark::State& state) { parse_plan_check(state, ten_thousand_lines()); }
 BENCHMARK(BM_ParsePlanCheck10kLines)->Unit(benchmark::kMillisecond);
 
 // 10 000 lines of 1 mm chords of curves (CAM output of a contour): circles of 200 mm radius in the
@@ -72,21 +74,7 @@ std::string ten_thousand_chords() {
   return text;
 }
 
-void BM_ParsePlanCheck10kChords(benchmark::State& state) {
-  const cdpr::CellModel& cell = cdpr::test::cell("romp");
-  const std::string text = ten_thousand_chords();
-  double duration = 0.0;
-  for (auto _ : state) {
-    const cdpr::LoadedProgram p = cdpr::load_gcode_program(text, "chords.ngc", cell);
-    if (!p.ok()) {
-      state.SkipWithError(p.errors.front().to_string().c_str());
-      return;
-    }
-    duration = p.trajectory->duration();
-    benchmark::DoNotOptimize(duration);
-  }
-  state.counters["program_s"] = duration;
-}
+void BM_ParsePlanCheck10kChords(benchmark::State& state) { parse_plan_check(state, ten_thousand_chords()); }
 BENCHMARK(BM_ParsePlanCheck10kChords)->Unit(benchmark::kMillisecond);
 
 void BM_SCurveSample(benchmark::State& state) {
