@@ -93,6 +93,7 @@ services:
     <<: *cdpr-service
     command: [cdpr-gateway, --cell, /etc/cdpr/cell.textproto, --domain, "0", --partition, "${CELL:-romp}",
               --log-level, info, --port, "8765", --hmi-dir, /opt/cdpr/share/cdpr/hmi,
+              --calibration-out, /var/lib/cdpr/run/calibration.textproto,
               --tokens, /run/secrets/gateway_tokens]
     ports:
       - "${CDPR_GATEWAY_PORT:-8765}:8765"

@@ -49,13 +49,14 @@ const std::array<ServerChannelInfo, 5>& server_channels() {
   return channels;
 }
 
-const std::array<ClientTopicInfo, 5>& client_topics() {
-  static const std::array<ClientTopicInfo, 5> topics{{
+const std::array<ClientTopicInfo, 6>& client_topics() {
+  static const std::array<ClientTopicInfo, 6> topics{{
       {ClientTopic::teleop, "/operator/teleop", hmi::TeleopInput::descriptor()},
       {ClientTopic::magnets, "/operator/magnets", hmi::MagnetCommand::descriptor()},
       {ClientTopic::program, "/operator/program", hmi::ProgramCommand::descriptor()},
       {ClientTopic::safety, "/operator/safety", hmi::SafetyCommand::descriptor()},
       {ClientTopic::io, "/operator/io", hmi::IoCommand::descriptor()},
+      {ClientTopic::calibration, "/operator/calibration", hmi::CalibrationCommand::descriptor()},
   }};
   return topics;
 }

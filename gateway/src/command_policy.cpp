@@ -55,6 +55,12 @@ std::optional<std::string> authorization_refusal(const Identity& identity, const
           return require_operator(identity, "magnet command");
         } else if constexpr (std::is_same_v<T, hmi::ProgramCommand>) {
           return require_operator(identity, "program command");
+        } else if constexpr (std::is_same_v<T, hmi::CalibrationCommand>) {
+          if (identity.role != Role::maintainer || !identity.authenticated) {
+            return "manual calibration needs the maintainer role; '" + identity.name + "' is a " +
+                   std::string(to_string(identity.role));
+          }
+          return std::nullopt;
         } else {
           static_assert(std::is_same_v<T, hmi::IoCommand>);
           return require_operator(identity, "I/O command");
@@ -119,6 +125,23 @@ std::optional<std::string> validation_refusal(const OperatorCommandPayload& payl
             return "safety action " + std::to_string(command.action()) + " is not valid";
           }
           return std::nullopt;
+        } else if constexpr (std::is_same_v<T, hmi::CalibrationCommand>) {
+          switch (command.action()) {
+          case hmi::CALIBRATION_ACTION_START:
+            if (!command.home_confirmed()) {
+              return std::string("manual calibration start needs home_confirmed: the platform must rest on the "
+                                 "home stops");
+            }
+            if (!std::isfinite(command.torque()) || command.torque() < 0.0 || command.torque() > 10.0) {
+              return "manual calibration torque " + std::to_string(command.torque()) +
+                     " N*m: expected 0 (1 N*m) .. 10 N*m";
+            }
+            return std::nullopt;
+          case hmi::CALIBRATION_ACTION_ABORT:
+            return std::nullopt;
+          default:
+            return "calibration action " + std::to_string(command.action()) + " is not valid";
+          }
         } else {
           static_assert(std::is_same_v<T, hmi::IoCommand>);
           if (command.action() != hmi::IO_ACTION_WATER_JET && command.action() != hmi::IO_ACTION_TOOL_AXIS) {

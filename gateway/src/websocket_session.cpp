@@ -39,6 +39,8 @@ std::optional<OperatorCommandPayload> decode_command(ClientTopic topic, std::spa
     return decode<hmi::SafetyCommand>(bytes);
   case ClientTopic::io:
     return decode<hmi::IoCommand>(bytes);
+  case ClientTopic::calibration:
+    return decode<hmi::CalibrationCommand>(bytes);
   }
   return std::nullopt;
 }

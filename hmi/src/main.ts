@@ -17,7 +17,7 @@ import { SERVER_TOPICS } from "./model/messages";
 import { OnboardCameraView } from "./view/camera_view";
 import { CellScene } from "./view/cell_scene";
 import { h } from "./view/dom";
-import { IoPanel, NoticeLog, PartsTable, SafetyPanel, StatusBar } from "./view/panels";
+import { CalibrationPanel, IoPanel, NoticeLog, PartsTable, SafetyPanel, StatusBar } from "./view/panels";
 import { PlotsPanel } from "./view/plots";
 import { ProgramPanel } from "./view/program_panel";
 import { TeleopPanel } from "./view/teleop_panel";
@@ -109,6 +109,7 @@ function start(token: string | null): void {
   const teleop = new TeleopPanel(state, (input) => publish("teleop", input));
   const programPanel = new ProgramPanel(state, command("program", "Program command"));
   const io = new IoPanel(state, command("magnets", "Magnet command"), command("io", "I/O command"));
+  const calibration = new CalibrationPanel(state, command("calibration", "Calibration command"));
   const plots = new PlotsPanel();
   const parts = new PartsTable(state);
   const notices = new NoticeLog(state);
@@ -143,6 +144,7 @@ function start(token: string | null): void {
         h("section", { class: "panel camera" }, h("h2", {}, "Onboard camera"), cameraHost),
         teleop.element,
         io.element,
+        calibration.element,
       ),
       h(
         "section",

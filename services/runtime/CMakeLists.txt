@@ -15,6 +15,10 @@ if(TARGET cdpr_dds_types)
   cdpr_library(runtime_service SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/src/service
                INCLUDE_DIR ${runtime_include}
                DEPS cdpr::runtime_dds cdpr::runtime_config spdlog::spdlog CLI11::CLI11)
+  # Client side of the guided manual calibration (cdpr tool, gateway).
+  cdpr_library(runtime_calibration SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration
+               INCLUDE_DIR ${runtime_include}
+               DEPS cdpr::runtime_dds cdpr::core_calibration cdpr::core_control cdpr::core_model)
   # Process supervisor: starts services, waits for their ServiceStatus, leaves none behind.
   cdpr_library(runtime_launch SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/src/launch
                INCLUDE_DIR ${runtime_include}

@@ -1,7 +1,9 @@
 // cdpr calibrate: self-calibration (self, simulate), friction identification (friction) and the
-// guided manual home-pose calibration (manual; the DDS connection to the running cell comes later,
-// --simulate runs the procedure against a simulated cell at home).
+// guided manual home-pose calibration (manual: against the running cell over DDS,
+// manual_calibration_live.hpp; --simulate runs the procedure against a simulated cell at home).
 // File formats: calibration_json.hpp.
+
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -12,6 +14,7 @@
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <random>
 
 #include "calibration_json.hpp"
@@ -22,6 +25,7 @@
 #include "cdpr/runtime/config/calibration_file.hpp"
 #include "cli_support.hpp"
 #include "command_registry.hpp"
+#include "manual_calibration_live.hpp"
 
 namespace cdpr::tools {
 namespace {
@@ -342,16 +346,67 @@ void run_friction(const FrictionArgs& args) {
 // ---------------------------------------------------------------------------------------------
 // calibrate manual
 struct ManualArgs {
-  std::string cell, out;
+  std::string cell, out, partition;
+  std::optional<std::uint32_t> domain;
   double torque = 1.0;
-  bool simulate = false, json_output = false;
+  double timeout = 60.0;
+  bool simulate = false, json_output = false, confirm_home = false;
 };
+
+// The operator's confirmation that the platform rests on the home stops: --confirm-home, or a
+// question on an interactive terminal.
+void confirm_home(const ManualArgs& args, const CellModel& cell) {
+  if (args.confirm_home) return;
+  if (::isatty(STDIN_FILENO) == 0) {
+    throw CommandFailure("calibrate manual: confirm with --confirm-home that the platform rests on the home stops", 2);
+  }
+  const Vec3 p = cell.home.position;
+  std::printf("Does the platform rest on the home stops at (%.4f, %.4f, %.4f) m, cell clear? [y/N] ", p.x(), p.y(),
+              p.z());
+  std::fflush(stdout);
+  char answer[16] = {};
+  if (std::fgets(answer, sizeof answer, stdin) == nullptr || (answer[0] != 'y' && answer[0] != 'Y')) {
+    throw CommandFailure("calibrate manual: not confirmed", 1);
+  }
+}
+
+void write_manual_record(const ManualArgs& args, const CellModel& cell, const cal::CalibrationRecord& record,
+                         const char* method_suffix) {
+  if (!args.out.empty()) {
+    runtime::CellCalibration c = existing_or_new(args.out, cell);
+    c.calibration_tensions = record.calibration_tensions;
+    c.home_motor_angles = record.home_motor_angles;
+    c.created = now_iso8601();
+    c.method = cat(record.method, method_suffix);
+    runtime::save_calibration(args.out, c);
+  }
+  if (args.json_output) {
+    json o = {{"calibration_tensions", vector_json(*record.calibration_tensions)},
+              {"home_motor_angles", vector_json(*record.home_motor_angles)}};
+    if (!args.out.empty()) o["out"] = args.out;
+    print_json(o);
+  } else {
+    std::printf("pre-tensions [N]:");
+    for (int i = 0; i < kCableCount; ++i) std::printf(" %.1f", (*record.calibration_tensions)(i));
+    std::printf("\nhome motor angles [rad]:");
+    for (int i = 0; i < kCableCount; ++i) std::printf(" %.4f", (*record.home_motor_angles)(i));
+    std::printf("\n");
+    if (!args.out.empty()) std::printf("wrote %s\n", args.out.c_str());
+  }
+}
 
 void run_manual(const ManualArgs& args) {
   const CellModel cell = load_cell_argument(args.cell);
   if (!args.simulate) {
-    throw CommandFailure("calibrate manual: the connection to the running cell (DDS) is not available in "
-                         "this version; --simulate runs the procedure against a simulated cell at home", 1);
+    confirm_home(args, cell);
+    LiveCalibrationOptions live;
+    live.domain = args.domain;
+    live.partition = args.partition;
+    live.torque = args.torque;
+    live.timeout = args.timeout;
+    live.print_steps = !args.json_output;
+    write_manual_record(args, cell, run_manual_calibration_live(cell, live), "");
+    return;
   }
   cal::ManualCalibrationOptions options;
   options.pretension_torque = args.torque;
@@ -381,25 +436,7 @@ void run_manual(const ManualArgs& args) {
   }
   const auto record = procedure.record();
   if (!record) throw CommandFailure(cat("calibrate manual: aborted: ", cal::to_string(procedure.fault())), 1);
-  if (!args.out.empty()) {
-    runtime::CellCalibration c = existing_or_new(args.out, cell);
-    c.calibration_tensions = record->calibration_tensions;
-    c.home_motor_angles = record->home_motor_angles;
-    c.created = now_iso8601();
-    c.method = cat(record->method, " (simulated)");
-    runtime::save_calibration(args.out, c);
-  }
-  if (args.json_output) {
-    json o = {{"calibration_tensions", vector_json(*record->calibration_tensions)},
-              {"home_motor_angles", vector_json(*record->home_motor_angles)}};
-    if (!args.out.empty()) o["out"] = args.out;
-    print_json(o);
-  } else {
-    std::printf("pre-tensions [N]:");
-    for (int i = 0; i < kCableCount; ++i) std::printf(" %.1f", (*record->calibration_tensions)(i));
-    std::printf("\n");
-    if (!args.out.empty()) std::printf("wrote %s\n", args.out.c_str());
-  }
+  write_manual_record(args, cell, *record, " (simulated)");
 }
 
 void setup(CLI::App& cmd) {
@@ -445,7 +482,12 @@ void setup(CLI::App& cmd) {
   man->add_option("--cell", man_args->cell, "cell file or reference cell name")->required();
   man->add_option("--out", man_args->out, "calibration file to write or update (text format)");
   man->add_option("--torque", man_args->torque, "pre-tension torque per motor [N·m]");
-  man->add_flag("--simulate", man_args->simulate, "run against a simulated cell at home");
+  man->add_flag("--simulate", man_args->simulate, "run against a simulated cell at home (no DDS)");
+  man->add_flag("--confirm-home", man_args->confirm_home,
+                "the platform rests on the home stops and the cell is clear (else asked on a terminal)");
+  man->add_option("--domain", man_args->domain, "DDS domain (default: $CDPR_DOMAIN or 0)");
+  man->add_option("--partition", man_args->partition, "DDS partition (default: the cell name)");
+  man->add_option("--timeout", man_args->timeout, "[s] longest run of the procedure")->check(CLI::Range(1.0, 600.0));
   man->add_flag("--json", man_args->json_output, "one JSON object");
   man->callback([man_args] { run_manual(*man_args); });
 }

@@ -170,10 +170,15 @@ TEST(CalibrateCli, FrictionSweepIntoACalibrationFile) {
   EXPECT_TRUE(both.coulomb_friction.has_value());
   ASSERT_TRUE(both.calibration_tensions.has_value());
   EXPECT_NEAR((*both.calibration_tensions)(0), cell.calibration_tensions(0), 10.0);
-  // Without --simulate it explains that the cell connection is not there yet.
-  const auto live = run_cdpr("calibrate manual --cell romp");
-  EXPECT_NE(live.exit_code, 0);
-  EXPECT_NE(live.err.find("DDS"), std::string::npos);
+  // Against the running cell (tests/integration/manual_calibration_test.cpp): without a terminal
+  // the operator must confirm the home stops with --confirm-home; a torque over the cell's
+  // maximum tension is refused before anything is sent.
+  const auto unconfirmed = run_cdpr("calibrate manual --cell romp");
+  EXPECT_EQ(unconfirmed.exit_code, 2) << unconfirmed.err;
+  EXPECT_NE(unconfirmed.err.find("--confirm-home"), std::string::npos) << unconfirmed.err;
+  const auto too_strong = run_cdpr("calibrate manual --cell romp --confirm-home --torque 9");
+  EXPECT_EQ(too_strong.exit_code, 2) << too_strong.err;
+  EXPECT_NE(too_strong.err.find("--torque 9 N·m: expected > 0 and <= 4"), std::string::npos) << too_strong.err;
 }
 
 }  // namespace

@@ -370,6 +370,7 @@ async function stepViewer(page, result) {
   const reset = page.locator(testId("safety-reset"));
   result.reset_visible = await reset.isVisible();
   result.reset_disabled = await reset.isDisabled();
+  result.calibration_panel_visible = await page.locator(testId("calibration-panel")).isVisible();
   result.estop_disabled = await disabled("estop");
   result.teleop_note = await text(page, "teleop-note");
   result.screenshot = await shot(page, "06-viewer");
@@ -380,6 +381,7 @@ async function stepViewer(page, result) {
     if (value !== true) problems.push(`control ${id} is not disabled for a viewer (${value})`);
   }
   if (result.reset_visible && !result.reset_disabled) problems.push("the safety reset is usable by a viewer");
+  if (result.calibration_panel_visible) problems.push("the maintainer's calibration panel is shown to a viewer");
   if (result.estop_disabled !== false) problems.push("the e-stop is not enabled for a viewer");
   // Try to move anyway: nothing may be sent (the test checks the platform does not move).
   await holdDeadManKey(page);

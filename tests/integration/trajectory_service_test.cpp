@@ -293,20 +293,6 @@ TEST(TrajectoryService, RowcTestLineRunsToCompletionAndTheTruthFollows) {
               static_cast<unsigned long long>(rig.tracking_samples));
 }
 
-std::string run_command(const std::string& command, int& exit_code) {
-  std::string out;
-  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) {
-    exit_code = -1;
-    return out;
-  }
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) out += buffer;
-  const int status = ::pclose(pipe);
-  exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return out;
-}
-
 TEST(TrajectoryService, RompRefusesBadRequestsAndTheCliTalksToIt) {
   Rig rig("romp");
   ASSERT_TRUE(rig.start());

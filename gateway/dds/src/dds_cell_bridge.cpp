@@ -8,6 +8,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstring>
+#include <filesystem>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -18,6 +19,8 @@
 
 #include "cdpr/gateway_dds/cell_messages.hpp"
 #include "cdpr/gateway_dds/snapshot_assembler.hpp"
+#include "cdpr/runtime/calibration/manual_calibration_client.hpp"
+#include "cdpr/runtime/config/calibration_file.hpp"
 #include "cdpr/runtime/config/cell_loader.hpp"
 #include "cdpr/runtime/dds/owned_sample.hpp"
 #include "cdpr/runtime/dds/waitset.hpp"
@@ -77,6 +80,9 @@ struct DdsCellBridge::Impl {
   CommandResult program(const OperatorCommand& command, const hmi::ProgramCommand& input);
   CommandResult safety(const OperatorCommand& command, const hmi::SafetyCommand& input);
   CommandResult io(const hmi::IoCommand& input);
+  CommandResult calibration(const OperatorCommand& command, const hmi::CalibrationCommand& input);
+  // Bridge thread: one step of the running manual calibration (manual_calibration_client.hpp).
+  void step_calibration();
   CommandResult write_motion(cdpr_MotionRequestKind kind, const std::string& operator_id,
                              std::string_view program_name = {}, std::string_view program_text = {},
                              const Pose* target = nullptr, std::uint64_t* request_id = nullptr);
@@ -104,6 +110,7 @@ struct DdsCellBridge::Impl {
   dds::Writer<cdpr_TeleopCommand> teleop_writer;
   dds::Writer<cdpr_IoCommand> io_writer;
   dds::Writer<cdpr_SafetyRequest> safety_writer;
+  dds::Writer<cdpr_CalibrationTorque> calibration_writer;
   dds::WaitSet waitset;
   SnapshotAssembler assembler;
 
@@ -111,6 +118,7 @@ struct DdsCellBridge::Impl {
   std::atomic<bool> running{false};
   std::atomic<std::int64_t> last_drive_ns{0};  // [ns] steady clock of the last DriveState, 0 = none
   std::atomic<std::uint64_t> request_id_{1};
+  std::atomic<bool> inputs_ready{false};            // DriveState and ControlStatus seen (calibration)
   std::thread worker;
 
   // Bridge-thread state.
@@ -142,6 +150,13 @@ struct DdsCellBridge::Impl {
   Clock::time_point teleop_input_time{};            // arrival of the HMI input of teleop_last
   Clock::time_point teleop_write_time{};            // last write of teleop_last
   void repeat_teleop(Clock::time_point now);
+
+  // Manual calibration (calibration_mutex): the run in progress, the HMI's abort, the status shown.
+  std::mutex calibration_mutex;
+  std::optional<runtime::ManualCalibrationClient> calibration_run;
+  bool calibration_abort = false;
+  int calibration_release_writes = 0;               // release() samples still to write
+  hmi::CalibrationStatus calibration_status;
 
   // Planner.
   std::mutex plan_mutex;
@@ -180,6 +195,7 @@ DdsCellBridge::Impl::Impl(DdsBridgeOptions opts)
       teleop_writer(host.make_writer<cdpr_TeleopCommand>()),
       io_writer(host.make_writer<cdpr_IoCommand>()),
       safety_writer(host.make_writer<cdpr_SafetyRequest>()),
+      calibration_writer(host.make_writer<cdpr_CalibrationTorque>()),
       waitset(host.participant()),
       assembler(cell, SnapshotOptions{.pose_stale_cycles = static_cast<std::uint64_t>(cell.control.rate / 2.0),
                                       .tension_stale_cycles = 25}) {
@@ -317,6 +333,7 @@ void DdsCellBridge::Impl::run() {
 
     repeat_teleop(now);
     take_inputs();
+    step_calibration();
     const std::int64_t last = last_drive_ns.load();
     const bool alive = last != 0 && now_ns() - last <= std::chrono::nanoseconds(options.cell_timeout).count();
     if (alive != active) {
@@ -361,6 +378,14 @@ void DdsCellBridge::Impl::run() {
 
     if (!inputs.drive) continue;
     assembler.assemble(inputs, snapshot);
+    {
+      const std::lock_guard lock(calibration_mutex);
+      if (calibration_status.step().empty() && !calibration_status.active()) {
+        snapshot.clear_calibration();
+      } else {
+        *snapshot.mutable_calibration() = calibration_status;
+      }
+    }
     if (snapshot.has_pose_estimate()) {
       const std::lock_guard lock(state_mutex);
       shown_pose = pose_of(snapshot.pose_estimate());
@@ -638,6 +663,89 @@ CommandResult DdsCellBridge::Impl::safety(const OperatorCommand& command, const 
   return {};
 }
 
+CommandResult DdsCellBridge::Impl::calibration(const OperatorCommand& command, const hmi::CalibrationCommand& input) {
+  const std::lock_guard lock(calibration_mutex);
+  if (input.action() == hmi::CALIBRATION_ACTION_ABORT) {
+    if (!calibration_run) return {CommandStatus::rejected, "no manual calibration is running"};
+    calibration_abort = true;
+    spdlog::warn("gateway: manual calibration aborted by '{}'", command.issuer.identity.name);
+    return {};
+  }
+  if (input.action() != hmi::CALIBRATION_ACTION_START) return {CommandStatus::rejected, "unknown calibration action"};
+  if (calibration_run) return {CommandStatus::rejected, "a manual calibration is already running"};
+  if (auto refused = unavailable(calibration_writer, "control", true)) return *refused;
+  if (!inputs_ready.load()) return {CommandStatus::unavailable, "no DriveState and ControlStatus from the cell yet"};
+  try {
+    calibration_run.emplace(cell, input.torque() > 0.0 ? input.torque() : 1.0,
+                            runtime::ManualCalibrationClient::new_session());
+  } catch (const std::invalid_argument& error) {
+    return {CommandStatus::rejected, error.what()};
+  }
+  calibration_abort = false;
+  calibration_status.Clear();
+  calibration_status.set_active(true);
+  calibration_status.set_maintainer(command.issuer.identity.name);
+  spdlog::warn("gateway: manual calibration started by '{}' (session {})", command.issuer.identity.name,
+               calibration_run->session());
+  return {};
+}
+
+void DdsCellBridge::Impl::step_calibration() {
+  const std::lock_guard lock(calibration_mutex);
+  inputs_ready.store(inputs.drive.has_value() && inputs.control.has_value());
+  if (calibration_release_writes > 0 && calibration_run) {
+    (void)calibration_writer.write(calibration_run->release());
+    if (--calibration_release_writes == 0) calibration_run.reset();
+    return;
+  }
+  if (!calibration_run || !inputs.drive || !inputs.control) return;
+  const double now = 1e-9 * static_cast<double>(now_ns());
+  const cdpr_CalibrationTorque& request =
+      calibration_run->update(now, *inputs.drive, cell.force_sensors.present && inputs.tension ? &*inputs.tension : nullptr,
+                              *inputs.control, calibration_abort);
+  (void)calibration_writer.write(request);
+  const auto& out = calibration_run->output();
+  calibration_status.set_step(calibration::to_string(out.step));
+  calibration_status.set_progress(out.progress);
+  calibration_status.set_instruction(out.instruction);
+  if (!calibration_run->finished()) return;
+  calibration_status.set_active(false);
+  calibration_release_writes = 3;  // hand the motors back to position control
+  if (!calibration_run->failure().empty()) {
+    calibration_status.set_failure(calibration_run->failure());
+    spdlog::warn("gateway: manual calibration stopped: {}", calibration_run->failure());
+    return;
+  }
+  const auto record = calibration_run->record();
+  if (!record) return;
+  calibration_status.clear_tensions();
+  calibration_status.clear_home_motor_angles();
+  for (int i = 0; i < kCableCount; ++i) {
+    calibration_status.add_tensions((*record->calibration_tensions)(i));
+    calibration_status.add_home_motor_angles((*record->home_motor_angles)(i));
+  }
+  if (!options.calibration_file.empty()) {
+    try {
+      runtime::CellCalibration file;
+      if (std::filesystem::exists(options.calibration_file)) {
+        file = runtime::read_calibration(options.calibration_file);
+      } else {
+        file.cell = cell.name;
+      }
+      file.calibration_tensions = record->calibration_tensions;
+      file.home_motor_angles = record->home_motor_angles;
+      file.method = record->method + " (HMI, " + calibration_status.maintainer() + ")";
+      runtime::save_calibration(options.calibration_file, file);
+      calibration_status.set_file(options.calibration_file);
+      spdlog::warn("gateway: manual calibration written to {} (the services load it with --calibration)",
+                   options.calibration_file);
+    } catch (const std::exception& error) {
+      calibration_status.set_failure(std::string("the calibration file could not be written: ") + error.what());
+      spdlog::error("gateway: {}", calibration_status.failure());
+    }
+  }
+}
+
 CommandResult DdsCellBridge::Impl::submit(const OperatorCommand& command) {
   try {
     return std::visit(
@@ -651,6 +759,8 @@ CommandResult DdsCellBridge::Impl::submit(const OperatorCommand& command) {
             return program(command, payload);
           } else if constexpr (std::is_same_v<T, hmi::SafetyCommand>) {
             return safety(command, payload);
+          } else if constexpr (std::is_same_v<T, hmi::CalibrationCommand>) {
+            return calibration(command, payload);
           } else {
             static_assert(std::is_same_v<T, hmi::IoCommand>, "every OperatorCommandPayload alternative is handled");
             return io(payload);

@@ -13,6 +13,7 @@ int run_gateway_dds_app(int argc, char** argv) {
   runtime::ServiceOptions service;
   bool no_cell = false;
   unsigned cell_timeout_ms = 1000;
+  std::string calibration_out;
   gateway::GatewayAppHooks hooks;
   hooks.add_options = [&](CLI::App& app) {
     auto* cell = app.add_option("--cell", service.cell_file, "cell file (textproto): connect to this cell over DDS")
@@ -25,6 +26,8 @@ int run_gateway_dds_app(int argc, char** argv) {
                    "no DriveState for longer than this: commands are answered 'cell unavailable' [ms]")
         ->check(CLI::Range(100U, 60000U))
         ->capture_default_str();
+    app.add_option("--calibration-out", calibration_out,
+                   "calibration file the HMI's manual calibration writes or updates (default: none, shown only)");
   };
   hooks.make_bridge = [&](const gateway::GatewayOptions& gateway_options) -> std::unique_ptr<gateway::CellBridge> {
     if (service.cell_file.empty()) {
@@ -36,6 +39,7 @@ int run_gateway_dds_app(int argc, char** argv) {
     options.snapshot_rate = gateway_options.snapshot_rate;
     options.cell_timeout = std::chrono::milliseconds(cell_timeout_ms);
     options.teleop_hold = gateway_options.teleop_lease_timeout;
+    options.calibration_file = calibration_out;
     return std::make_unique<DdsCellBridge>(std::move(options));
   };
   return gateway::run_gateway_app(argc, argv, hooks);

@@ -21,6 +21,7 @@
 #include <cmath>
 #include <fstream>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <span>
 #include <thread>
@@ -30,6 +31,7 @@
 #include "cdpr/integration/test_environment.hpp"
 #include "cdpr/integration/test_summary.hpp"
 #include "cdpr/proto/hmi.pb.h"
+#include "cdpr/runtime/config/calibration_file.hpp"
 #include "cdpr/runtime/dds/owned_sample.hpp"
 #include "cdpr/test/test_cells.hpp"
 #include "example_cell_messages.hpp"
@@ -45,10 +47,14 @@ constexpr double kPositionTolerance = 0.010;    // [m] snapshot pose vs SimTruth
 constexpr double kAngleTolerance = 0.02;        // [rad]
 constexpr const char* kViewerToken = "viewer-token-0123456789abcdef";
 constexpr const char* kOperatorToken = "operator-token-0123456789abcdef";
+constexpr const char* kMaintainerToken = "maintainer-token-0123456789abcdef";
 
-launch::ProcessSpec gateway_process(const TestEnvironment& env, const std::filesystem::path& tokens) {
-  launch::ProcessSpec spec = env.service("gateway", {"--bind", "127.0.0.1", "--port", "0", "--tokens", tokens.string(),
-                                                     "--snapshot-rate", "50"});
+launch::ProcessSpec gateway_process(const TestEnvironment& env, const std::filesystem::path& tokens,
+                                    std::vector<std::string> extra = {}) {
+  std::vector<std::string> arguments{"--bind", "127.0.0.1", "--port", "0", "--tokens", tokens.string(),
+                                     "--snapshot-rate", "50"};
+  arguments.insert(arguments.end(), extra.begin(), extra.end());
+  launch::ProcessSpec spec = env.service("gateway", std::move(arguments));
   spec.executable = CDPR_GATEWAY_EXECUTABLE;
   return spec;
 }
@@ -298,14 +304,16 @@ TEST(GatewayDdsBridge, SnapshotEstopAndViewerTeleopAgainstSimAndControl) {
     dds::assign_string(answer->last_request_reason, "teleop refused: teleop stopping (wait for the stop)");
     ASSERT_EQ(motion_statuses.write(*answer), dds::WriteResult::ok);
   }
-  // The bridge reads MotionStatus at its snapshot rate; the next input comes within the lease (250 ms).
-  std::this_thread::sleep_for(100ms);
-  ASSERT_TRUE(op.client->publish(4, gateway::testing::example_teleop(9, true)));
+  // The bridge reads MotionStatus at its snapshot rate; the held stick keeps sending inputs (as the
+  // HMI does, every 50 ms here, within the 250 ms lease) until one of them carries the retry, so a
+  // loaded machine that delays the refusal does not end the stream before the bridge has seen it.
   bool retried = false;
   std::uint64_t retried_id = 0;
+  std::uint64_t seq = 9;
   const auto retry_deadline = std::chrono::steady_clock::now() + 5s;
   while (!retried && std::chrono::steady_clock::now() < retry_deadline) {
-    if (!motion_requests.wait_for_data(200ms)) continue;
+    ASSERT_TRUE(op.client->publish(4, gateway::testing::example_teleop(seq++, true)));
+    if (!motion_requests.wait_for_data(50ms)) continue;
     std::array<dds::OwnedSample<cdpr_MotionRequest>, 8> requests;
     const auto taken = motion_requests.take_all(std::span(requests));
     for (std::size_t i = 0; i < taken.count; ++i) {  // every request (a TELEOP_OFF may follow at once)
@@ -346,6 +354,81 @@ TEST(GatewayDdsBridge, SnapshotEstopAndViewerTeleopAgainstSimAndControl) {
   const auto info = group.info("gateway");
   ASSERT_TRUE(info.exit_code.has_value()) << "gateway did not exit normally";
   EXPECT_EQ(*info.exit_code, 0);
+}
+
+// A maintainer starts the guided manual calibration from the HMI channel: the gateway runs the
+// procedure (CalibrationTorque through cdpr-control), the snapshot shows its steps and the result,
+// and the calibration file is written. The platform rests on the simulated home stops.
+TEST(GatewayDdsBridge, AMaintainerRunsTheManualCalibrationOnTheHomeStops) {
+  const CellModel& cell = test::cell("romp");
+  TestSummary summary;
+  TestEnvironment env("romp");
+  const auto tokens = env.log_directory() / "gateway.tokens";
+  std::ofstream(tokens) << "maintainer max " << kMaintainerToken << "\n";
+  const auto out_file = env.log_directory() / "calibration.textproto";
+
+  launch::ProcessGroup group(env.group_options());
+  SimArguments sim{.mode = "lockstep", .lockstep_timeout_ms = 500};
+  sim.extra = {"--home-stops"};
+  group.start(sim_process(env, sim));
+  group.start(env.service("control", {"--architecture", "PCE", "--known-mass", std::to_string(cell.platform.mass)}));
+  group.start(gateway_process(env, tokens, {"--calibration-out", out_file.string()}));
+  const auto ready = group.wait_ready({"sim", "control", "gateway"}, kReadyTimeout);
+  ASSERT_TRUE(ready) << ready.message;
+  const std::uint16_t port = gateway_port(group, 15s);
+  ASSERT_NE(port, 0) << "no 'listening on' line in the gateway log";
+
+  Client max = connect(port, kMaintainerToken);
+  ASSERT_TRUE(max.client);
+  const std::uint32_t snapshot_channel = FoxgloveTestClient::channel_id(max.advertise, "/cell/snapshot");
+  ASSERT_NE(snapshot_channel, 0U);
+  ASSERT_TRUE(max.client->subscribe(1, snapshot_channel));
+  // Control answering: a snapshot with control figures first.
+  hmi::CellSnapshot snapshot;
+  bool live = false;
+  for (auto deadline = std::chrono::steady_clock::now() + 20s; !live && std::chrono::steady_clock::now() < deadline;) {
+    const auto data = max.client->read_message_data(1, 2s);
+    live = data && snapshot.ParseFromString(data->payload) && snapshot.has_control() && snapshot.cycle() > 500;
+  }
+  ASSERT_TRUE(live) << "no snapshot with control figures";
+  EXPECT_FALSE(snapshot.has_calibration());
+
+  ASSERT_TRUE(max.client->advertise(5, "/operator/calibration", "cdpr.hmi.CalibrationCommand"));
+  ASSERT_TRUE(max.client->publish(5, gateway::testing::example_calibration_command()));
+  std::set<std::string> steps;
+  bool finished = false;
+  for (auto deadline = std::chrono::steady_clock::now() + 90s;
+       !finished && std::chrono::steady_clock::now() < deadline;) {
+    const auto data = max.client->read_message_data(1, 2s);
+    if (!data || !snapshot.ParseFromString(data->payload) || !snapshot.has_calibration()) continue;
+    const auto& c = snapshot.calibration();
+    steps.insert(c.step());
+    finished = !c.active() && (c.step() == "done" || !c.failure().empty());
+  }
+  ASSERT_TRUE(finished) << "the calibration did not finish; steps seen: " << steps.size();
+  const auto& result = snapshot.calibration();
+  ASSERT_EQ(result.failure(), "");
+  EXPECT_EQ(result.step(), "done");
+  EXPECT_EQ(result.maintainer(), "max");
+  for (const char* step : {"release", "ramp", "settle", "record"}) EXPECT_TRUE(steps.contains(step)) << step;
+  ASSERT_EQ(result.tensions_size(), kCableCount);
+  ASSERT_EQ(result.home_motor_angles_size(), kCableCount);
+  EXPECT_EQ(result.file(), out_file.string());
+  const auto written = runtime::read_calibration(out_file);
+  ASSERT_TRUE(written.calibration_tensions.has_value());
+  for (int i = 0; i < kCableCount; ++i) {
+    // Winding in against friction: (1 N·m - F_c) / (r_w / N) <= t < 1 N·m / (r_w / N).
+    const double rho = cell.drives[static_cast<std::size_t>(i)].length_per_radian();
+    const double fc = cell.drives[static_cast<std::size_t>(i)].coulomb_friction;
+    EXPECT_GT(result.tensions(i), (1.0 - fc) / rho - 15.0) << "cable " << i + 1;
+    EXPECT_LT(result.tensions(i), 1.0 / rho) << "cable " << i + 1;
+    EXPECT_NEAR((*written.calibration_tensions)(i), result.tensions(i), 1e-9) << "cable " << i + 1;
+    summary["t_cal_n"].push_back(result.tensions(i));
+  }
+  summary["steps_seen"] = steps.size();
+
+  max.client.reset();
+  (void)group.stop_all();
 }
 
 }  // namespace

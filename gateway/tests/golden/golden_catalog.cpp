@@ -39,6 +39,8 @@ std::vector<GoldenMessage> golden_messages() {
   messages.push_back(golden("operator_safety_estop", "/operator/safety", "e-stop",
                             example_safety_command(hmi::SAFETY_ACTION_ESTOP)));
   messages.push_back(golden("operator_io", "/operator/io", "water jet on", example_io_command()));
+  messages.push_back(golden("operator_calibration", "/operator/calibration", "manual calibration start at 1 N·m",
+                            example_calibration_command()));
   return messages;
 }
 

@@ -193,7 +193,7 @@ test("golden messages decode with protobufjs to their manifest expectation", () 
   assert.ok(goldenDir, "CDPR_GOLDEN_DIR is not set");
   const manifest = JSON.parse(readFileSync(join(goldenDir, "manifest.json"), "utf8"));
   const root = rootFromDescriptorSet(readFileSync(join(goldenDir, manifest.descriptorSet)));
-  assert.equal(manifest.messages.length, 10);
+  assert.equal(manifest.messages.length, 11);
   for (const entry of manifest.messages) {
     const type = root.lookupType(entry.schemaName);
     const message = type.decode(readFileSync(join(goldenDir, entry.file)));

@@ -245,4 +245,12 @@ hmi::IoCommand example_io_command() {
   return command;
 }
 
+hmi::CalibrationCommand example_calibration_command() {
+  hmi::CalibrationCommand command;
+  command.set_action(hmi::CALIBRATION_ACTION_START);
+  command.set_torque(1.0);
+  command.set_home_confirmed(true);
+  return command;
+}
+
 } // namespace cdpr::gateway::testing

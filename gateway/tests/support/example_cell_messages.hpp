@@ -22,5 +22,7 @@ namespace cdpr::gateway::testing {
 [[nodiscard]] hmi::ProgramCommand example_program_command();
 [[nodiscard]] hmi::SafetyCommand example_safety_command(hmi::SafetyAction action);
 [[nodiscard]] hmi::IoCommand example_io_command();
+// START at 1 N·m with the home stops confirmed.
+[[nodiscard]] hmi::CalibrationCommand example_calibration_command();
 
 } // namespace cdpr::gateway::testing

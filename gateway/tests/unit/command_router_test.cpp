@@ -40,6 +40,24 @@ TEST(CommandRouter, RolesDecideWhatIsForwarded) {
   EXPECT_TRUE(router.route(olga, testing::example_program_command(), t0).forwarded);
   EXPECT_TRUE(router.route(max, testing::example_io_command(), t0).forwarded);
   EXPECT_EQ(bridge.commands.size(), 4U);
+  // The manual calibration is the maintainer's.
+  const auto calibration = router.route(olga, testing::example_calibration_command(), t0);
+  EXPECT_FALSE(calibration.forwarded);
+  EXPECT_NE(calibration.refusal.find("maintainer"), std::string::npos) << calibration.refusal;
+  EXPECT_FALSE(router.route(viewer, testing::example_calibration_command(), t0).forwarded);
+  EXPECT_TRUE(router.route(max, testing::example_calibration_command(), t0).forwarded);
+  EXPECT_EQ(bridge.commands.size(), 5U);
+  EXPECT_TRUE(std::holds_alternative<hmi::CalibrationCommand>(bridge.commands.back().payload));
+  // Without the confirmation of the home stops, or with a torque out of range, nothing is sent.
+  auto unconfirmed = testing::example_calibration_command();
+  unconfirmed.set_home_confirmed(false);
+  const auto refused = router.route(max, unconfirmed, t0);
+  EXPECT_FALSE(refused.forwarded);
+  EXPECT_NE(refused.refusal.find("home_confirmed"), std::string::npos) << refused.refusal;
+  auto too_strong = testing::example_calibration_command();
+  too_strong.set_torque(50.0);
+  EXPECT_FALSE(router.route(max, too_strong, t0).forwarded);
+  EXPECT_EQ(bridge.commands.size(), 5U);
 }
 
 TEST(CommandRouter, ValidationRefusesBadContent) {

@@ -68,7 +68,7 @@ protected:
 };
 
 TEST_F(GoldenMessagesTest, EveryFileDecodesToItsManifestExpectation) {
-  ASSERT_EQ(manifest_.at("messages").size(), 10U);
+  ASSERT_EQ(manifest_.at("messages").size(), 11U);
   for (const auto& message : manifest_.at("messages")) {
     SCOPED_TRACE(message.at("name").get<std::string>());
     const auto decoded = decode(message);

@@ -1,5 +1,5 @@
 // Plain operator language for the states of the cell.
-import type { MotionStateKind, PartEventKind, SafetyStateKind, StopCategory } from "./messages";
+import type { CalibrationStatus, MotionStateKind, PartEventKind, SafetyStateKind, StopCategory } from "./messages";
 
 export type StateTone = "ok" | "warn" | "alarm" | "idle";
 
@@ -75,4 +75,13 @@ export function categoryColour(category: string): number {
     hash = Math.imul(hash, 16777619) >>> 0;
   }
   return CATEGORY_PALETTE[hash % CATEGORY_PALETTE.length];
+}
+
+/** The text of a calibration status for the maintainer (pure, tested). */
+export function calibrationText(status: CalibrationStatus | null | undefined): string {
+  if (!status || (!status.active && !status.step)) return "No manual calibration run yet.";
+  if (status.active) return `${status.instruction} (${status.step}, ${Math.round(100 * (status.progress ?? 0))} %)`;
+  if (status.failure) return `Stopped: ${status.failure}`;
+  const tensions = (status.tensions ?? []).map((t) => t.toFixed(0)).join(" ");
+  return `Done: pre-tensions ${tensions} N${status.file ? `, written to ${status.file}` : " (not saved: no file configured)"}`;
 }

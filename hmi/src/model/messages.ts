@@ -140,6 +140,20 @@ export interface CellSnapshot {
   io: IoStatus | null;
   simulated: boolean;
   pose_source?: PoseSource; // what pose_estimate is (the setpoint stands in without an estimate)
+  calibration?: CalibrationStatus | null; // the guided manual calibration run by the gateway
+}
+
+/** The guided manual calibration at the home stops (hmi.proto CalibrationStatus). */
+export interface CalibrationStatus {
+  active: boolean;
+  step: string; // wait_home, release, ramp, settle, record, done, aborted
+  progress: number; // [0, 1] of the step
+  instruction: string;
+  failure: string; // why the last run stopped ("" while running or after success)
+  tensions: number[]; // [N] t_cal of the last successful run
+  home_motor_angles: number[]; // [rad]
+  file: string; // calibration file written ("" none)
+  maintainer: string;
 }
 
 export interface CableGeometry {
@@ -264,6 +278,12 @@ export interface IoCommand {
   on: boolean;
 }
 
+export interface CalibrationCommand {
+  action: "CALIBRATION_ACTION_START" | "CALIBRATION_ACTION_ABORT";
+  torque?: number; // [N*m] START: pre-tension torque per motor (0 or absent: 1 N*m)
+  home_confirmed?: boolean; // START: the platform rests on the home stops and the cell is clear
+}
+
 /** Topics of the gateway (hmi.proto header) and the schema of each. */
 export const SERVER_TOPICS = {
   snapshot: "/cell/snapshot",
@@ -279,6 +299,7 @@ export const CLIENT_TOPICS = {
   program: { topic: "/operator/program", schemaName: "cdpr.hmi.ProgramCommand" },
   safety: { topic: "/operator/safety", schemaName: "cdpr.hmi.SafetyCommand" },
   io: { topic: "/operator/io", schemaName: "cdpr.hmi.IoCommand" },
+  calibration: { topic: "/operator/calibration", schemaName: "cdpr.hmi.CalibrationCommand" },
 } as const;
 
 export type ClientTopicKey = keyof typeof CLIENT_TOPICS;

@@ -1,8 +1,8 @@
 // Smaller panels: status bar, safety (e-stop, state, causes, reset), magnets and cell I/O, the part
 // traceability log, and the gateway's messages.
 import type { AppState } from "../app_state";
-import type { IoCommand, MagnetCommand, SafetyCommand } from "../model/messages";
-import { categoryColour, motionLabel, partEventLabel, safetyLabel, stopCategoryLabel } from "../model/labels";
+import type { CalibrationCommand, IoCommand, MagnetCommand, SafetyCommand } from "../model/messages";
+import { calibrationText, categoryColour, motionLabel, partEventLabel, safetyLabel, stopCategoryLabel } from "../model/labels";
 import { roleLabel } from "../model/roles";
 import { colourCss } from "../model/tension";
 import { h, operatorControl, setAttr, setData, setDisabled, setHidden, setText, setTitle } from "./dom";
@@ -192,6 +192,59 @@ export class SafetyPanel {
         ? "Reset is possible once every cause has cleared."
         : "";
     setText(this.resetNote, note);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+/** Maintainer only: the guided manual calibration at the home stops (calibration.md). */
+export class CalibrationPanel {
+  readonly element: HTMLElement;
+  private readonly state: AppState;
+  private readonly send: (command: CalibrationCommand) => boolean;
+  private readonly startButton = h("button", { type: "button", testid: "calibration-start" }, "Manual calibration…");
+  private readonly abortButton = h("button", { type: "button", testid: "calibration-abort" }, "Abort calibration");
+  private readonly statusText = h("p", { class: "note", testid: "calibration-status", role: "status" });
+
+  constructor(state: AppState, send: (command: CalibrationCommand) => boolean) {
+    this.state = state;
+    this.send = send;
+    this.startButton.addEventListener("click", () => {
+      const confirmed = window.confirm(
+        "Manual calibration: the platform must rest on the home stops and nobody may be in the cell. " +
+          "The drives let the platform down onto the stops and tension the cables with 1 N·m. Start?",
+      );
+      if (!confirmed) return;
+      if (this.send({ action: "CALIBRATION_ACTION_START", torque: 1.0, home_confirmed: true })) {
+        this.state.addNotice("info", "Manual calibration requested");
+      }
+    });
+    this.abortButton.addEventListener("click", () => {
+      if (this.send({ action: "CALIBRATION_ACTION_ABORT" })) this.state.addNotice("warning", "Manual calibration aborted");
+    });
+    this.element = h(
+      "section",
+      { class: "panel calibration", testid: "calibration-panel" },
+      h("h2", {}, "Calibration"),
+      this.statusText,
+      this.startButton,
+      this.abortButton,
+    );
+    state.on("snapshot", () => this.render());
+    state.on("session", () => this.render());
+    state.on("connection", () => this.render());
+    this.render();
+  }
+
+  private render(): void {
+    const maintainer = this.state.permissions.reset;
+    setHidden(this.element, !maintainer);
+    const connected = this.state.connection.phase === "connected";
+    const status = this.state.snapshot?.calibration ?? null;
+    const running = status?.active ?? false;
+    setDisabled(this.startButton, !connected || running);
+    setHidden(this.abortButton, !running);
+    setText(this.statusText, calibrationText(status));
   }
 }
 

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "cdpr/control/calibration_torque_mode.hpp"
 #include "cdpr/estimation/forward_kinematics.hpp"
 #include "cdpr/model/pose.hpp"
 #include "cdpr/model/water_jet_ramp.hpp"
@@ -28,6 +29,8 @@ namespace {
 constexpr dds::WaitSet::Token kStateToken = 1;
 constexpr dds::WaitSet::Token kStopToken = 2;
 constexpr std::uint64_t kSetpointStaleCycles = 5;  // architecture.md: PlatformSetpoint deadline
+static_assert(static_cast<int>(CalibrationRefusalCode::kMotionStarted) == cdpr_CALIBRATION_REFUSAL_MOTION_STARTED,
+              "CalibrationRefusalCode mirrors idl CalibrationRefusal");
 constexpr std::uint64_t kStartTensionWaitCycles = 50;  // [cycles] ROMP: 100 ms for the first CableTension
 
 Architecture parse_architecture(const std::string& text) {
@@ -119,6 +122,10 @@ struct ControlService::Impl {
   void start_from(const cdpr_DriveState& state);
   bool ready_to_start(const cdpr_DriveState& state);
   void publish_status(const ControlOutput& out, std::int64_t compute_ns);
+  // Calibration torque mode (calibration_torque_mode.hpp): true when this cycle's torques come
+  // from the CalibrationTorque request (the command has been written).
+  bool calibration_cycle(const cdpr_DriveState& s, bool safety_allows, std::int64_t t0);
+  [[nodiscard]] bool at_home(const cdpr_DriveState& s);
 
   ControlServiceOptions options;
   CellModel cell;
@@ -131,6 +138,7 @@ struct ControlService::Impl {
   dds::Reader<cdpr_PayloadEstimate> payload_reader;
   dds::Reader<cdpr_SafetyState> safety_reader;
   dds::Reader<cdpr_IoState> io_reader;
+  dds::Reader<cdpr_CalibrationTorque> calibration_reader;
   dds::Writer<cdpr_DriveCommand> command_writer;
   dds::Writer<cdpr_ControlStatus> status_writer;
   dds::WaitSet waitset;
@@ -155,8 +163,11 @@ struct ControlService::Impl {
   WaterJetRamp jet_ramp;                // its reaction [N, N·m] (cell.water_jet.ramp)
   bool stale_reported = false;
   Pose hold_pose;
+  CalibrationTorqueMode calibration;
+  Vec3 calibration_setpoint = Vec3::Zero();  // [m] setpoint position when torque mode began
   ControlInput input;
   ControlOutput output;
+  ControlOutput torque_output;  // ControlStatus in torque mode: tau only
   cdpr_DriveCommand command{};
   cdpr_ControlStatus status{};
 };
@@ -178,11 +189,13 @@ ControlService::Impl::Impl(ControlServiceOptions opts)
       payload_reader(host.make_reader<cdpr_PayloadEstimate>()),
       safety_reader(host.make_reader<cdpr_SafetyState>()),
       io_reader(host.make_reader<cdpr_IoState>()),
+      calibration_reader(host.make_reader<cdpr_CalibrationTorque>()),
       command_writer(host.make_writer<cdpr_DriveCommand>()),
       status_writer(host.make_writer<cdpr_ControlStatus>()),
       waitset(host.participant()),
       period(std::chrono::nanoseconds(std::llround(1e9 / cell.control.rate))),
-      period_s(1.0 / cell.control.rate) {
+      period_s(1.0 / cell.control.rate),
+      calibration(CalibrationTorqueLimits::from_cell(cell)) {
   waitset.attach(state_reader, kStateToken);
   waitset.attach(host.stop_guard(), kStopToken);
   jet_ramp = WaterJetRamp(cell.water_jet);
@@ -292,6 +305,7 @@ void ControlService::Impl::on_state(const cdpr_DriveState& s) {
     (void)command_writer.write(command);
     started = false;
     jet_ramp.reset();  // the drives' STO cuts the jet at once (water_jet_ramp.hpp)
+    (void)calibration.update(1e-9 * static_cast<double>(t0), nullptr, CalibrationCycleState{});  // ends torque mode
     return;
   }
   if (!started && !ready_to_start(s)) {
@@ -302,6 +316,7 @@ void ControlService::Impl::on_state(const cdpr_DriveState& s) {
     (void)command_writer.write(command);
     return;
   }
+  if (calibration_cycle(s, safety_allows, t0)) return;
   if (!started) start_from(s);
   input.external_wrench = jet_ramp.update(jet_on, period_s);
 
@@ -360,6 +375,87 @@ void ControlService::Impl::on_state(const cdpr_DriveState& s) {
   publish_status(output, compute_ns);
 }
 
+bool ControlService::Impl::at_home(const cdpr_DriveState& s) {
+  ForwardKinematicsInput fk_in;
+  fk_in.lengths = lengths_from_motor_angles(cell, Eigen::Map<const CableVector>(s.q), cycle.home_lengths());
+  if (have_tension) fk_in.tensions = Eigen::Map<const CableVector>(tension.t);
+  fk_in.guess = cell.home;
+  ForwardKinematicsOutput fk_out;
+  fk.reset();
+  const ForwardKinematicsStatus fk_status = fk.solve(fk_in, fk_out);
+  const bool converged =
+      fk_status == ForwardKinematicsStatus::kConverged || fk_status == ForwardKinematicsStatus::kConvergedSlackExcluded;
+  const double distance = (fk_out.pose.position - cell.home.position).norm();
+  const double angle = rotation_log(fk_out.pose.rotation * cell.home.rotation.transpose()).norm();
+  const CalibrationTorqueLimits& limits = calibration.limits();
+  const bool ok = converged && distance <= limits.home_position_tolerance && angle <= limits.home_orientation_tolerance;
+  if (!ok) {
+    spdlog::warn("control: calibration refused: the platform is {:.1f} mm and {:.2f} deg from the home pose "
+                 "(tolerance {:.0f} mm, {:.1f} deg){}",
+                 1e3 * distance, angle * 180.0 / 3.14159265358979, 1e3 * limits.home_position_tolerance,
+                 limits.home_orientation_tolerance * 180.0 / 3.14159265358979,
+                 converged ? "" : "; forward kinematics did not converge");
+  }
+  return ok;
+}
+
+bool ControlService::Impl::calibration_cycle(const cdpr_DriveState& s, bool safety_allows, std::int64_t t0) {
+  // The request timeout guards against a tool that stopped: wall time (CLOCK_MONOTONIC), also in
+  // lockstep where the drive clock runs faster than the tool's.
+  const double now = 1e-9 * static_cast<double>(t0);
+  cdpr_CalibrationTorque sample{};
+  CalibrationTorqueRequest request;
+  const bool received = calibration_reader.take_latest(sample).count > 0;
+  if (received) {
+    request.session = sample.session;
+    request.active = sample.active;
+    request.tau = Eigen::Map<const CableVector>(sample.tau);
+  }
+  CalibrationCycleState cycle_state;
+  cycle_state.drives_run = safety_allows;
+  cycle_state.motor_speeds = Eigen::Map<const CableVector>(s.qdot);
+  if (have_setpoint && s.cycle >= setpoint.cycle && s.cycle - setpoint.cycle <= kSetpointStaleCycles) {
+    const Vec3 p(setpoint.position[0], setpoint.position[1], setpoint.position[2]);
+    const bool moving_now = twist_of(setpoint.twist).norm() > 1e-9;
+    const bool moved = calibration.state() == CalibrationModeState::kTorque &&
+                       (p - calibration_setpoint).norm() > 1e-3;
+    cycle_state.setpoint_moving = moving_now || moved;
+  }
+  const CalibrationRefusalCode before = calibration.refusal();
+  const std::uint32_t session_before = calibration.session();
+  CalibrationModeState mode = calibration.update(now, received ? &request : nullptr, cycle_state);
+  if (mode == CalibrationModeState::kCheckHome) {
+    mode = calibration.confirm_home(now, at_home(s));
+    if (mode == CalibrationModeState::kTorque) {
+      calibration_setpoint = have_setpoint ? Vec3(setpoint.position[0], setpoint.position[1], setpoint.position[2])
+                                           : hold_pose.position;
+      spdlog::info("control: calibration session {}: torque mode at cycle {}", calibration.session(), s.cycle);
+    }
+  }
+  if (calibration.refusal() != CalibrationRefusalCode::kNone &&
+      (calibration.refusal() != before || calibration.session() != session_before)) {
+    spdlog::warn("control: calibration session {}: {}", calibration.session(), to_string(calibration.refusal()));
+  }
+  if (calibration.left_torque_mode()) {
+    spdlog::info("control: calibration session {} ended: position control from the measured pose",
+                 calibration.session());
+    started = false;  // bumpless restart from the measured state (start_from)
+  }
+  if (mode != CalibrationModeState::kTorque) return false;
+
+  command.cycle = s.cycle;
+  command.enable = true;
+  for (int i = 0; i < kCableCount; ++i) command.torque[i] = calibration.torque()(i);
+  (void)command_writer.write(command);
+  const std::int64_t compute_ns = runtime::monotonic_now_ns() - t0;
+  host.statistics().record_against(std::chrono::nanoseconds(compute_ns), period);
+  host.set_last_cycle(s.cycle);
+  torque_output.cycle = s.cycle;
+  torque_output.tau = calibration.torque();
+  publish_status(torque_output, compute_ns);
+  return true;
+}
+
 void ControlService::Impl::publish_status(const ControlOutput& out, std::int64_t compute_ns) {
   status.cycle = out.cycle;
   for (int i = 0; i < kCableCount; ++i) {
@@ -377,6 +473,10 @@ void ControlService::Impl::publish_status(const ControlOutput& out, std::int64_t
   status.lambda[0] = out.tda_used ? out.tda.lambda(0) : 0.0;
   status.lambda[1] = out.tda_used ? out.tda.lambda(1) : 0.0;
   status.compute_time_ns = compute_ns;
+  status.mode = calibration.state() == CalibrationModeState::kTorque ? cdpr_CONTROL_MODE_CALIBRATION_TORQUE
+                                                                     : cdpr_CONTROL_MODE_POSITION;
+  status.calibration_session = calibration.session();
+  status.calibration_refusal = static_cast<cdpr_CalibrationRefusal>(calibration.refusal());
   (void)status_writer.write(status);
 }
 

@@ -34,6 +34,8 @@ void add_launch_options(CLI::App& app, LaunchOptions& options) {
                         "simulation paced by the wall clock (default)");
   app.add_option("--program", options.program, "built-in program name or G-code file to run once ready");
   app.add_option("--load", options.load, "load attached at start: M0 (platform alone), a plate id (M1, M2) or a named load");
+  app.add_flag("--home-stops", options.home_stops,
+               "simulated home stops: the platform rests on seats at the home pose (`cdpr calibrate manual`)");
   app.add_option("--duration", options.duration, "[s] drive time to run (default: until the program ends, or Ctrl-C)")
       ->check(CLI::PositiveNumber);
   app.add_flag("--repeat", options.repeat, "start the program again each time it completes, until --duration (soak runs)");

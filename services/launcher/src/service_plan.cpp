@@ -66,6 +66,7 @@ std::vector<ServiceLaunch> service_plan(const LaunchOptions& options, const Plan
     // each cycle, so a loaded machine slows the run down instead of letting a service lag behind.
     sim.arguments.insert(sim.arguments.end(), {"--lockstep-follow", "setpoint,safety,payload"});
   }
+  if (options.home_stops) sim.arguments.push_back("--home-stops");
   if (!options.load.empty()) {
     sim.arguments.push_back("--load");
     sim.arguments.push_back(options.load);
@@ -119,6 +120,11 @@ std::vector<ServiceLaunch> service_plan(const LaunchOptions& options, const Plan
                                {"--teleop-lease-timeout-ms", std::to_string(*options.teleop_lease_timeout_ms)});
     }
     if (!paths.hmi_dir.empty()) gateway.arguments.insert(gateway.arguments.end(), {"--hmi-dir", paths.hmi_dir.string()});
+    if (!paths.run_dir.empty()) {
+      // The HMI's manual calibration (maintainer) writes here; restart with --calibration FILE to use it.
+      gateway.arguments.insert(gateway.arguments.end(),
+                               {"--calibration-out", (paths.run_dir / "calibration.textproto").string()});
+    }
     if (!paths.tokens_file.empty()) {
       gateway.arguments.insert(gateway.arguments.end(), {"--tokens", paths.tokens_file.string()});
     }

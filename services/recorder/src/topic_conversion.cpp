@@ -107,6 +107,9 @@ void to_proto(const cdpr_ControlStatus& in, recording::ControlStatus& out) {
   out.set_tda_polygon_area(in.tda_polygon_area);
   copy(in.lambda, out.mutable_lambda());
   out.set_compute_time_ns(in.compute_time_ns);
+  out.set_mode(static_cast<std::uint32_t>(in.mode));
+  out.set_calibration_session(in.calibration_session);
+  out.set_calibration_refusal(static_cast<std::uint32_t>(in.calibration_refusal));
 }
 
 void to_proto(const cdpr_SafetyState& in, recording::SafetyState& out) {

@@ -121,6 +121,8 @@ void add_sim_options(CLI::App& app, SimOptions& options) {
       "--start-pose", [&options](const std::string& value) { options.start_pose = parse_start_pose(value); },
       "Start pose x,y,z,roll,pitch,yaw [m, deg] (default: the cell's home), static equilibrium, brakes on");
   app.add_option("--seed", options.seed, "Noise seed (default: the cell's simulation seed)");
+  app.add_flag("--home-stops", options.home_stops,
+               "Model the home stops: the platform rests on seats at the cell's home pose (manual calibration)");
   app.add_flag("--require-safety", options.require_safety,
                "Drives enable only once a SafetyState allows it (default off until cdpr-safety exists)");
 }

@@ -46,6 +46,12 @@ struct FollowerTrack {
   std::uint64_t timeouts = 0;
 };
 
+PlantOptions plant_options(const SimOptions& options) {
+  PlantOptions plant;
+  plant.home_stops = options.home_stops;
+  return plant;
+}
+
 CellModel load_configured_cell(const SimOptions& options) {
   CellModel cell = runtime::load_cell(options.service.cell_file);
   if (!options.calibration_file.empty()) runtime::load_calibration(options.calibration_file, cell);
@@ -161,7 +167,7 @@ struct SimService::Impl {
 SimService::Impl::Impl(SimServiceSettings settings)
     : options(std::move(settings.options)),
       cell(load_configured_cell(options)),
-      plant(cell),
+      plant(cell, plant_options(options)),
       load(resolve_load(cell, options.load)),
       period_s(1.0 / cell.control.rate),
       period_ns(std::llround(1e9 / cell.control.rate)),

@@ -1,10 +1,12 @@
 #include "cdpr/integration/test_environment.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 #include <cstdlib>
 
 namespace cdpr::integration {
@@ -80,6 +82,20 @@ launch::ProcessSpec sim_process(const TestEnvironment& environment, const SimArg
   if (arguments.require_safety) a.emplace_back("--require-safety");
   a.insert(a.end(), arguments.extra.begin(), arguments.extra.end());
   return environment.service("sim", std::move(a));
+}
+
+std::string run_command(const std::string& command, int& exit_code) {
+  std::string out;
+  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
+  if (pipe == nullptr) {
+    exit_code = -1;
+    return out;
+  }
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) out += buffer;
+  const int status = ::pclose(pipe);
+  exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return out;
 }
 
 }  // namespace cdpr::integration

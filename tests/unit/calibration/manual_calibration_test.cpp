@@ -55,6 +55,33 @@ TEST(ManualCalibration, RecordsPretensionsAndHomeAngles) {
   EXPECT_NO_THROW(validate(*record));
 }
 
+// Torques held at the confirmation (position control holding the platform at home) are ramped to
+// zero first, then the pre-tension ramp starts from zero.
+TEST(ManualCalibration, ReleasesTheAppliedTorquesBeforeTheRamp) {
+  ManualCalibrationProcedure procedure("romp");
+  ManualCalibrationOutput out;
+  ManualCalibrationInput in;
+  in.home_confirmed = true;
+  in.applied_torques = CableVector::Constant(0.75);
+  in.applied_torques(2) = 0.9;
+  ASSERT_EQ(procedure.update(in, out), ManualCalibrationStep::kRelease);
+  EXPECT_NEAR(out.torque_command(2), 0.9, 1e-12);
+  in.time = 1.0;  // half of the 2 s release
+  ASSERT_EQ(procedure.update(in, out), ManualCalibrationStep::kRelease);
+  EXPECT_NEAR(out.torque_command(2), 0.45, 1e-12);
+  EXPECT_NEAR(out.torque_command(0), 0.375, 1e-12);
+  EXPECT_TRUE(out.torque_enabled);
+  in.time = 2.5;  // released, settling on the stops at zero torque
+  ASSERT_EQ(procedure.update(in, out), ManualCalibrationStep::kRelease);
+  EXPECT_DOUBLE_EQ(out.torque_command.maxCoeff(), 0.0);
+  in.time = 3.0;
+  ASSERT_EQ(procedure.update(in, out), ManualCalibrationStep::kRamp);
+  EXPECT_DOUBLE_EQ(out.torque_command.maxCoeff(), 0.0);
+  in.time = 4.0;
+  ASSERT_EQ(procedure.update(in, out), ManualCalibrationStep::kRamp);
+  EXPECT_NEAR(out.torque_command(5), 0.5, 1e-12);
+}
+
 TEST(ManualCalibration, AbortsWhenThePlatformLifts) {
   ManualCalibrationProcedure procedure("romp");
   FakeCell cell;

@@ -11,6 +11,7 @@
 
 #include "cdpr/model/cartesian_stiffness.hpp"
 #include "cdpr/model/platform_dynamics.hpp"
+#include "cdpr/model/winch_kinematics.hpp"
 #include "plant_test_cells.hpp"
 
 namespace cdpr {
@@ -651,6 +652,76 @@ TEST(Plant, ThePlatformRestsOnAPlateInsteadOfPassingThroughIt) {
   // Resting on the plate, the magnets pick it.
   out = run(*rig.plant, magnets_on(in, {0, 1, 2, 3, 4}), 1);
   EXPECT_EQ(out.truth.attached_plate, 0);
+}
+
+// The guided manual calibration at the home stops (calibration.md): from the hanging home
+// equilibrium the drives let the platform down onto the stops (torque to zero), then wind the
+// cables in with 1 N·m. The stops carry what the cables do not; each motor ends stuck by its
+// static friction after winding in, (tau - F_c) / (r_w / N) <= t < tau / (r_w / N): below the
+// 667 N of a frictionless drive (the seed measured 438-538 N), without lifting the platform.
+TEST(Plant, TheHomeStopsCarryThePlatformWhileACalibrationTorqueWindsTheCablesIn) {
+  const CellModel& cell = plant_cell("romp");
+  PlantOptions options;
+  options.home_stops = true;
+  Plant plant(cell, options);
+  ASSERT_EQ(plant.reset_at_home(), EquilibriumStatus::kOk);
+  const CableVector hold = torques_from_tensions(cell, plant.tensions());
+  const double rate = cell.control.rate;
+  PlantInput in;
+  in.enable = true;
+  PlantOutput out;
+  double deepest = 0.0;
+  double off_centre = 0.0;
+  CableVector lowest = CableVector::Constant(1e9);
+  const auto phase = [&](double seconds, const CableVector& from, const CableVector& to) {
+    const int n = static_cast<int>(seconds * rate);
+    for (int k = 0; k < n; ++k) {
+      in.torque = from + (to - from) * std::min(1.0, (k + 1.0) / (0.8 * n));
+      ASSERT_EQ(plant.step(in, out), StepResult::kOk);
+      deepest = std::max(deepest, cell.home.position.z() - out.truth.pose.position.z());
+      off_centre = std::max(off_centre, pose_difference(out.truth.pose, cell.home).head<2>().norm());
+      lowest = lowest.cwiseMin(out.truth.tension);
+    }
+  };
+  phase(3.0, hold, CableVector::Zero());  // release: the platform settles on the stops
+  EXPECT_TRUE(out.truth.home_stop_contact);
+  const CableVector released = out.truth.tension;
+  phase(4.0, CableVector::Zero(), CableVector::Constant(1.0));  // wind in with 1 N·m
+  const CableVector rho = length_per_radian(cell);
+  std::printf("[plant] romp home stops: deepest %.3f mm, off centre %.3f mm, released %.0f..%.0f N, "
+              "wound in %.0f..%.0f N, stops carry %.0f N\n",
+              1e3 * deepest, 1e3 * off_centre, released.minCoeff(), released.maxCoeff(),
+              out.truth.tension.minCoeff(), out.truth.tension.maxCoeff(), out.truth.external(2));
+  EXPECT_TRUE(out.truth.home_stop_contact);
+  EXPECT_LT(deepest, 1e-3);
+  EXPECT_LT(off_centre, 1e-3);
+  EXPECT_LT(max_abs(out.qdot), 1e-3);
+  for (int i = 0; i < kCableCount; ++i) {
+    const double fc = cell.drives[static_cast<std::size_t>(i)].coulomb_friction;
+    // Released: the motors stop paying out once friction holds the cable (t rho <= F_c).
+    EXPECT_LT(released(i), 1.05 * fc / rho(i)) << "cable " << i + 1;
+    EXPECT_GT(lowest(i), cell.tension.slack_alarm) << "cable " << i + 1;
+    EXPECT_GT(out.truth.tension(i), 0.99 * (1.0 - fc) / rho(i)) << "cable " << i + 1;
+    EXPECT_LT(out.truth.tension(i), 1.0 / rho(i)) << "cable " << i + 1;
+  }
+  // Static equilibrium: cables + stops + gravity.
+  const MassProperties& body = out.truth.body;
+  const Vec3 weight = body.mass * CellModel::gravity();
+  CableGeometry g;
+  g.reset(cell);
+  ASSERT_EQ(compute_cable_geometry(cell, plant.physics_model(), out.truth.pose, g), GeometryStatus::kOk);
+  const Wrench cable = g.W * out.truth.tension;
+  EXPECT_LT((cable.head<3>() + out.truth.external.head<3>() + weight).norm(), 2.0);
+  EXPECT_GT(out.truth.external(2), 0.02 * body.mass * 9.81);  // the stops carry part of the weight
+
+  // Without the stops the released platform sinks: friction alone cannot hold it.
+  Plant free_plant(cell);
+  ASSERT_EQ(free_plant.reset_at_home(), EquilibriumStatus::kOk);
+  for (int k = 0; k < static_cast<int>(3.0 * rate); ++k) {
+    in.torque = hold * std::max(0.0, 1.0 - (k + 1.0) / (0.8 * 3.0 * rate));
+    ASSERT_EQ(free_plant.step(in, out), StepResult::kOk);
+  }
+  EXPECT_GT(cell.home.position.z() - out.truth.pose.position.z(), 0.01);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -24,7 +24,7 @@ enum class ServerChannel : std::uint32_t {
 };
 
 // The topics clients may publish on (client -> server).
-enum class ClientTopic : std::uint8_t { teleop, magnets, program, safety, io };
+enum class ClientTopic : std::uint8_t { teleop, magnets, program, safety, io, calibration };
 
 struct ServerChannelInfo {
   ServerChannel channel;
@@ -39,7 +39,7 @@ struct ClientTopicInfo {
 };
 
 [[nodiscard]] const std::array<ServerChannelInfo, 5>& server_channels();
-[[nodiscard]] const std::array<ClientTopicInfo, 5>& client_topics();
+[[nodiscard]] const std::array<ClientTopicInfo, 6>& client_topics();
 
 [[nodiscard]] std::optional<ServerChannel> find_server_channel(std::uint32_t channel_id);
 [[nodiscard]] const ServerChannelInfo& server_channel_info(ServerChannel channel);

@@ -10,7 +10,7 @@ namespace cdpr::gateway {
 
 // One operator input, already authenticated, authorized and validated by the gateway.
 using OperatorCommandPayload = std::variant<hmi::TeleopInput, hmi::MagnetCommand, hmi::ProgramCommand,
-                                            hmi::SafetyCommand, hmi::IoCommand>;
+                                            hmi::SafetyCommand, hmi::IoCommand, hmi::CalibrationCommand>;
 
 struct OperatorCommand {
   CommandIssuer issuer;

@@ -35,6 +35,7 @@ void validate(const CalibrationRecord& record) {
 const char* to_string(ManualCalibrationStep step) {
   switch (step) {
     case ManualCalibrationStep::kWaitHome: return "wait_home";
+    case ManualCalibrationStep::kRelease: return "release";
     case ManualCalibrationStep::kRamp: return "ramp";
     case ManualCalibrationStep::kSettle: return "settle";
     case ManualCalibrationStep::kRecord: return "record";
@@ -94,7 +95,15 @@ ManualCalibrationStep ManualCalibrationProcedure::update(const ManualCalibration
 
   switch (step_) {
     case ManualCalibrationStep::kWaitHome:
-      if (in.home_confirmed) enter(ManualCalibrationStep::kRamp, t);
+      if (in.home_confirmed) {
+        release_from_ = in.applied_torques.allFinite() ? CableVector(in.applied_torques.cwiseMax(0.0)) : CableVector::Zero();
+        enter(release_from_.maxCoeff() > 1e-6 ? ManualCalibrationStep::kRelease : ManualCalibrationStep::kRamp, t);
+      }
+      break;
+    case ManualCalibrationStep::kRelease:
+      if (t - step_start_ >= options_.release_time + options_.release_settle_time) {
+        enter(ManualCalibrationStep::kRamp, t);
+      }
       break;
     case ManualCalibrationStep::kRamp:
       if (t - step_start_ >= options_.ramp_time) enter(ManualCalibrationStep::kSettle, t);
@@ -153,11 +162,20 @@ ManualCalibrationStep ManualCalibrationProcedure::update(const ManualCalibration
   out.torque_enabled = step_ != ManualCalibrationStep::kWaitHome &&
                        step_ != ManualCalibrationStep::kAborted;
   double level = 0.0;
+  out.torque_command.setZero();
   switch (step_) {
     case ManualCalibrationStep::kWaitHome:
       out.progress = 0.0;
       out.instruction = "Place the platform against the home stops, then confirm";
       break;
+    case ManualCalibrationStep::kRelease: {
+      const double share = std::clamp((t - step_start_) / options_.release_time, 0.0, 1.0);
+      out.progress = std::clamp((t - step_start_) / (options_.release_time + options_.release_settle_time), 0.0, 1.0);
+      out.torque_command = (1.0 - share) * release_from_;
+      out.instruction = "Letting the platform down onto the home stops";
+      out.step = step_;
+      return step_;
+    }
     case ManualCalibrationStep::kRamp:
       out.progress = std::clamp((t - step_start_) / options_.ramp_time, 0.0, 1.0);
       level = hold * out.progress;
@@ -180,7 +198,7 @@ ManualCalibrationStep ManualCalibrationProcedure::update(const ManualCalibration
       break;
     case ManualCalibrationStep::kAborted:
       out.progress = 0.0;
-      out.instruction = "Aborted: torque off";
+      out.instruction = "Aborted: calibration torque withdrawn";
       break;
   }
   out.torque_command.setConstant(level);

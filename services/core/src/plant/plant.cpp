@@ -148,6 +148,13 @@ Plant::Plant(const CellModel& cell, const PlantOptions& options)
                    ? options_.contact_damping
                    : 2.0 * 0.7 * std::sqrt(contact_k_ * magnets * cell_.platform.mass) / magnets;
 
+  stop_k_ = cell_.platform.mass * omega * omega;
+  stop_c_ = 2.0 * 0.7 * std::sqrt(stop_k_ * cell_.platform.mass);
+  require(options_.home_stop_friction >= 0.0, cell_, "home_stop_friction (option)", options_.home_stop_friction,
+          "", ">= 0");
+  require(options_.home_stop_radius > 0.0, cell_, "home_stop_radius (option)", options_.home_stop_radius, "m",
+          "> 0");
+
   s_home_ = cdpr::home_unstrained_lengths(cell_, model_);
   geometry_.reset(cell_);
   plates_.resize(cell_.plates.size());
@@ -341,7 +348,42 @@ void Plant::compute_forces(const StateVector& y, const Mat3& rotation_n, double 
       }
     }
   }
+  f.home_stop = false;
+  if (options_.home_stops) {
+    add_home_stop(pose, v, f);
+  }
   compute_platform_dynamics(body_, pose, v, f.dynamics);
+}
+
+void Plant::add_home_stop(const Pose& pose, const Twist& v, Forces& f) const {
+  const Vec3 e = pose.position - cell_.home.position;  // [m] F_b
+  const double depth = -e.z();
+  if (!(depth > 0.0) || depth > kHomeStopDepth || e.head<2>().norm() > kHomeStopCapture) {
+    return;
+  }
+  f.contact_energy += 0.5 * stop_k_ * depth * depth;
+  const double normal = std::max(0.0, stop_k_ * depth - stop_c_ * v(2));  // [N]
+  if (!(normal > 0.0)) {
+    return;
+  }
+  const double r2 = options_.home_stop_radius * options_.home_stop_radius;
+  Vec3 force(0.0, 0.0, normal);
+  Eigen::Vector2d lateral = -stop_k_ * e.head<2>() - stop_c_ * v.head<2>();
+  const double lateral_limit = options_.home_stop_friction * normal;
+  if (lateral.norm() > lateral_limit) {
+    lateral *= lateral_limit / lateral.norm();
+  }
+  force.head<2>() = lateral;
+  const Vec3 tilt = rotation_log(pose.rotation * cell_.home.rotation.transpose());  // [rad] F_b
+  Vec3 moment = -stop_k_ * r2 * tilt - stop_c_ * r2 * v.tail<3>();
+  const double moment_limit = lateral_limit * options_.home_stop_radius;
+  if (moment.norm() > moment_limit) {
+    moment *= moment_limit / moment.norm();
+  }
+  f.contact_energy += 0.5 * stop_k_ * (e.head<2>().squaredNorm() + r2 * tilt.squaredNorm());
+  f.external.head<3>() += force;
+  f.external.tail<3>() += moment;
+  f.home_stop = true;
 }
 
 void Plant::derivative(const StateVector& y, const Forces& f, StateVector& dy) const {
@@ -681,6 +723,7 @@ void Plant::fill_output(const PlantInput& input, const Twist& twist_start, Plant
   t.last_placed_plate = last_placed_plate_;
   t.last_place_pose = last_place_pose_;
   t.plate_contact = forces_.contact;
+  t.home_stop_contact = forces_.home_stop;
   t.external = forces_.external;
   t.push = forces_.push;
   t.magnets = magnets_on_;

@@ -38,6 +38,9 @@ QosProfile profile_for(TopicKind kind, double rate_hz) {
     case TopicKind::teleop_command:
       periodic.deadline = kTeleopDeadline;
       return periodic;
+    case TopicKind::calibration_torque:
+      periodic.deadline = kCalibrationTorqueDeadline;
+      return periodic;
     case TopicKind::pose_estimate:
     case TopicKind::control_status:
     case TopicKind::sim_truth:

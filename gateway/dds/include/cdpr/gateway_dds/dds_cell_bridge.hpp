@@ -21,6 +21,11 @@
 //                  RESUME, ABORT, HOME, MOVE_TO with [x y z roll pitch yaw])
 //   SafetyCommand  SafetyRequest (EMERGENCY_STOP / RESET with the authenticated operator name)
 //   IoCommand      IoCommand (IO_APPLY_WATER_JET / IO_APPLY_TOOL_AXIS)
+//   CalibrationCommand (maintainer) START runs the guided manual calibration on the bridge thread
+//                  (runtime/calibration/manual_calibration_client.hpp): CalibrationTorque at the
+//                  snapshot rate, applied by cdpr-control; progress and result in
+//                  CellSnapshot.calibration; a successful run writes `calibration_file`. ABORT
+//                  stops it (control returns to position control).
 // Answers: `unavailable` (nothing written) when the bridge is not running, when no DriveState
 // arrived for `cell_timeout` (the cell is not alive; the e-stop is exempt), or when no reader of
 // the request topic is matched (the service that would act on it is not running); `rejected`
@@ -31,6 +36,7 @@
 
 #include <chrono>
 #include <memory>
+#include <string>
 
 #include "cdpr/gateway/cell_bridge.hpp"
 #include "cdpr/model/cell_model.hpp"
@@ -48,6 +54,8 @@ struct DdsBridgeOptions {
                                                        // the last write (ticks at snapshot_rate)
   bool plan_programs = true;                      // plan loaded programs for the path preview
   std::string service_name = "gateway";           // ServiceStatus name
+  std::string calibration_file;                   // written by a successful HMI manual calibration
+                                                  // (empty: the result is only shown)
 };
 
 class DdsCellBridge final : public gateway::CellBridge {

@@ -15,6 +15,10 @@
 //    drives need an enable edge: control sends enable = false while DriveState reports STO (the
 //    drives leave the trip on a disable received while *they* see safety allowing motion), then
 //    restarts the cycle from the measured state and enables when safety allows.
+//  - Calibration (CalibrationTorque, calibration_torque_mode.hpp): a maintainer tool's request drives
+//    the motor torques directly while the guard allows it (home pose, at rest, safety allowing
+//    motion, requests within 200 ms, no motion started); ControlStatus.mode / calibration_refusal
+//    tell the tool. Leaving torque mode restarts position control from the measured state.
 //
 // Lifecycle on ServiceStatus: READY until the first DriveState, ACTIVE while answering, STOPPING on
 // SIGINT/SIGTERM, FINISHED.

@@ -5,6 +5,11 @@
 //
 // Steps:
 //   kWaitHome   the operator confirms that the platform rests against the home stops; no torque.
+//   kRelease    when the drives held torques at the confirmation (applied_torques, e.g. the
+//               position control holding the platform at home), each ramps linearly to zero in
+//               release_time and stays there for release_settle_time: the cables pay out until
+//               friction holds them and the stops carry the platform, so that the pre-tension is
+//               measured winding in (skipped when no torque was applied).
 //   kRamp       the motor torques ramp linearly from 0 to pretension_torque in ramp_time (positive
 //               torque winds cable in: the cables are straightened without lifting the platform).
 //   kSettle     hold the torque until the mean tension of every cable over a window of
@@ -43,6 +48,8 @@ void validate(const CalibrationRecord& record);
 struct ManualCalibrationOptions {
   double pretension_torque = 1.0;     // [N·m] per motor (ROMP: 1 N·m = 667 N per cable)
   double ramp_time = 2.0;             // [s]
+  double release_time = 2.0;          // [s] applied torques -> 0
+  double release_settle_time = 1.0;   // [s] at zero torque before the ramp
   double settle_time = 1.0;           // [s] stability window
   double settle_timeout = 15.0;       // [s] from the end of the ramp
   double record_time = 1.0;           // [s] averaging time
@@ -52,7 +59,7 @@ struct ManualCalibrationOptions {
   double max_tension = 2000.0;        // [N]
 };
 
-enum class ManualCalibrationStep { kWaitHome, kRamp, kSettle, kRecord, kDone, kAborted };
+enum class ManualCalibrationStep { kWaitHome, kRelease, kRamp, kSettle, kRecord, kDone, kAborted };
 enum class ManualCalibrationFault {
   kNone,
   kOperatorAbort,
@@ -69,6 +76,7 @@ struct ManualCalibrationInput {
   CableVector tensions = CableVector::Zero();    // [N] measured
   CableVector motor_angles = CableVector::Zero();  // [rad]
   CableVector motor_speeds = CableVector::Zero();  // [rad/s]
+  CableVector applied_torques = CableVector::Zero();  // [N·m] torques the drives apply now
   bool home_confirmed = false;                   // operator: the platform is at the home stops
   bool abort = false;                            // operator abort
 };
@@ -114,6 +122,7 @@ class ManualCalibrationProcedure {
   int samples_ = 0;
   CableVector t_cal_ = CableVector::Zero();
   CableVector q_home_ = CableVector::Zero();
+  CableVector release_from_ = CableVector::Zero();  // [N·m] applied at the confirmation
 };
 
 }  // namespace cdpr::calibration

@@ -31,6 +31,14 @@
 //    over the footprint, for penetrations up to contact_tolerance, so the platform rests on a plate
 //    instead of passing through it. Stiffness and damping come from the options (defaults from the
 //    substep: contact frequency 0.1 / h, damping ratio 0.7 for the empty platform).
+//  - home stops (Options::home_stops, calibration.md "Manual calibration"): centring seats the
+//    platform rests on at the cell's home pose, modelled near it only (P within
+//    kHomeStopCapture horizontally of the home position and at most kHomeStopDepth below it): a
+//    unilateral spring-damper on the depth of P below the home height gives the normal force N;
+//    while N > 0, centring springs-dampers on the horizontal offset and on the orientation error
+//    act, their force limited to mu N and their moment to mu N r (friction of the seats,
+//    home_stop_friction, home_stop_radius). Stiffness and damping as the plate contact's, for the
+//    whole platform (rotational: times r^2).
 //
 // Integrator: classical Runge-Kutta 4 on the coupled state (p, orientation, v, q, qdot) at the
 // substep h = 1 / (rate * substeps). The orientation uses a local exponential chart per substep,
@@ -70,7 +78,14 @@ struct PlantOptions {
   double contact_stiffness = 0.0;
   // [N·s/m] contact damping per magnet face; < 0 = automatic: 2 * 0.7 * sqrt(k m) / magnet count.
   double contact_damping = -1.0;
+  // Home stops: the platform rests on seats at the cell's home pose (off by default).
+  bool home_stops = false;
+  double home_stop_friction = 1.0;  // [-] mu of the seats (centring cones)
+  double home_stop_radius = 0.5;    // [m] lever arm of the seats' friction moment
 };
+
+inline constexpr double kHomeStopCapture = 0.10;  // [m] horizontal reach of the home stops
+inline constexpr double kHomeStopDepth = 0.05;    // [m] deepest penetration that still counts
 
 // The state the plant starts from (reset()).
 struct PlantInitialState {
@@ -178,6 +193,7 @@ class Plant {
     Wrench external = Wrench::Zero();              // [N, N·m] jet + push + contact
     Wrench push = Wrench::Zero();                  // [N, N·m]
     bool contact = false;
+    bool home_stop = false;                        // resting on the home stops (N > 0)
     double contact_energy = 0.0;                   // [J]
     double elastic_energy = 0.0;                   // [J]
     PlatformDynamics dynamics;
@@ -188,6 +204,8 @@ class Plant {
   // energy() can use its own work buffers.
   void compute_forces(const StateVector& y, const Mat3& rotation_n, double t,
                       CableGeometry& geometry, Forces& forces) const;
+  // Adds the home stops' wrench and energy at `pose`, `v` to `forces` (Options::home_stops).
+  void add_home_stop(const Pose& pose, const Twist& v, Forces& forces) const;
   // Derivative of `y` from the forces computed for it.
   void derivative(const StateVector& y, const Forces& forces, StateVector& dy) const;
   [[nodiscard]] StepResult substep_rk4(double t);
@@ -215,6 +233,8 @@ class Plant {
   double contact_k_ = 0.0;      // [N/m]
   double contact_c_ = 0.0;      // [N·s/m]
   double contact_depth_ = 0.0;  // [m] deepest penetration that still counts as contact
+  double stop_k_ = 0.0;         // [N/m] home stops
+  double stop_c_ = 0.0;         // [N·s/m]
   int magnet_count_ = 0;
 
   // Cell constants.

@@ -95,8 +95,10 @@ struct PlantTruth {
   int last_placed_plate = -1;   // the plate released last (since reset), -1 = none yet
   Pose last_place_pose;         // its pose when released: top-face centre [m] and axes in F_b
   bool plate_contact = false;   // a magnet face rests on a plate (contact force > 0)
+  bool home_stop_contact = false;  // the platform rests on the home stops (normal force > 0)
 
-  Wrench external = Wrench::Zero();  // [N, N·m] at P, F_b: push + water jet + plate contact
+  Wrench external = Wrench::Zero();  // [N, N·m] at P, F_b: push + water jet + plate contact +
+                                     // home stops
   Wrench push = Wrench::Zero();      // [N, N·m] at P, F_b: the injected push alone
   MagnetFlags magnets{};             // magnets energised
   bool water_jet = false;            // jet on

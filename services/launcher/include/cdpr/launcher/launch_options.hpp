@@ -31,6 +31,7 @@ struct LaunchOptions {
   Pacing pacing{Pacing::realtime};
   std::string program;                       // built-in program name or G-code file; empty = none
   std::string load;                          // sim --load (M0 = the platform alone)
+  bool home_stops{false};                    // sim --home-stops (manual calibration at home)
   std::optional<double> duration;            // [s] drive time to run (default: the program's end)
   bool repeat{false};                        // start the program again when it completes, until
                                              // --duration (soak runs)

@@ -73,6 +73,7 @@ struct SimOptions {
   std::optional<Vec6> start_pose;       // [m, m, m, rad, rad, rad] x y z roll pitch yaw
   std::optional<unsigned> seed;
   bool require_safety = false;
+  bool home_stops = false;              // the platform rests on stops at the home pose (plant.hpp)
 };
 
 // Registers the options on `app`, writing into `options` (which must outlive parsing).

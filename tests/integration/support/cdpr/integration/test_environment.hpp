@@ -41,7 +41,10 @@ inline constexpr std::chrono::seconds kDiscoveryTimeout{15};  // DDS matching on
 // The executable of service `service` ("sim", "control", ...): $CDPR_<SERVICE>_EXECUTABLE if set,
 // else <binary dir>/services/<service>/cdpr-<service>.
 [[nodiscard]] std::filesystem::path service_executable(const std::string& service);
-[[nodiscard]] std::filesystem::path results_dir();  // JSON summaries: <binary>/tests/integration/results
+[[nodiscard]] std::filesystem::path results_dir();
+// Runs `command` in a shell (stderr into stdout); returns its output and sets its exit code (-1
+// when it did not exit normally).
+[[nodiscard]] std::string run_command(const std::string& command, int& exit_code);  // JSON summaries: <binary>/tests/integration/results
 
 // Domain id in 1..232 from the test name and the pid (FNV-1a).
 [[nodiscard]] std::uint32_t domain_id_for(std::string_view test_name, pid_t pid);

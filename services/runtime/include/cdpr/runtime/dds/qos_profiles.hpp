@@ -11,6 +11,7 @@
 // | PoseEstimate, ControlStatus,  | reliable    | volatile        | keep-last 1   | -               | -                |
 // |   SimTruth                    |             |                 |               |                 |                  |
 // | TeleopCommand                 | reliable    | volatile        | keep-last 1   | 200 ms          | -                |
+// | CalibrationTorque             | reliable    | volatile        | keep-last 1   | 200 ms          | -                |
 // | MotionRequest, IoCommand,     | reliable    | volatile        | keep-last 32  | -               | -                |
 // |   SafetyRequest, SimCommand   |             |                 |               |                 |                  |
 // | MotionStatus, IoState         | reliable    | transient-local | keep-last 1   | -               | -                |
@@ -40,6 +41,7 @@ inline constexpr std::chrono::nanoseconds kServiceStatusLease = std::chrono::mil
 inline constexpr std::chrono::nanoseconds kServiceStatusPeriod = std::chrono::milliseconds(100);
 inline constexpr std::chrono::nanoseconds kServiceStatusDeadline = std::chrono::milliseconds(500);
 inline constexpr std::chrono::nanoseconds kTeleopDeadline = std::chrono::milliseconds(200);
+inline constexpr std::chrono::nanoseconds kCalibrationTorqueDeadline = std::chrono::milliseconds(200);  // CALIBRATION_TORQUE_TIMEOUT_MS
 inline constexpr std::chrono::nanoseconds kSafetyStateDeadline = std::chrono::milliseconds(100);
 inline constexpr std::int64_t kDriveDeadlineCycles = 5;       // DriveState, CableTension, DriveCommand
 inline constexpr std::int64_t kSetpointDeadlineCycles = 5;    // PlatformSetpoint

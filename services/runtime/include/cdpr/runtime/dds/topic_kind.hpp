@@ -26,9 +26,10 @@ enum class TopicKind : std::uint8_t {
   service_status,
   sim_truth,
   sim_command,
+  calibration_torque,
 };
 
-inline constexpr std::size_t kTopicKindCount = 18;
+inline constexpr std::size_t kTopicKindCount = 19;
 
 inline constexpr std::array<TopicKind, kTopicKindCount> kAllTopicKinds{
     TopicKind::drive_state,      TopicKind::cable_tension,  TopicKind::drive_command,
@@ -36,7 +37,8 @@ inline constexpr std::array<TopicKind, kTopicKindCount> kAllTopicKinds{
     TopicKind::teleop_command,   TopicKind::io_command,     TopicKind::io_state,
     TopicKind::part_event,       TopicKind::payload_estimate, TopicKind::pose_estimate,
     TopicKind::control_status,   TopicKind::safety_state,   TopicKind::safety_request,
-    TopicKind::service_status,   TopicKind::sim_truth,      TopicKind::sim_command};
+    TopicKind::service_status,   TopicKind::sim_truth,      TopicKind::sim_command,
+    TopicKind::calibration_torque};
 
 // DDS topic name, equal to the IDL type name ("DriveState", ...).
 [[nodiscard]] constexpr std::string_view topic_name(TopicKind kind) noexcept {
@@ -59,6 +61,7 @@ inline constexpr std::array<TopicKind, kTopicKindCount> kAllTopicKinds{
     case TopicKind::service_status: return "ServiceStatus";
     case TopicKind::sim_truth: return "SimTruth";
     case TopicKind::sim_command: return "SimCommand";
+    case TopicKind::calibration_torque: return "CalibrationTorque";
   }
   return "";
 }

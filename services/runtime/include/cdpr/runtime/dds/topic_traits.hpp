@@ -64,6 +64,7 @@ CDPR_DDS_TOPIC_TRAITS(cdpr_SafetyRequest, safety_request, false);
 CDPR_DDS_TOPIC_TRAITS(cdpr_ServiceStatus, service_status, false);
 CDPR_DDS_TOPIC_TRAITS(cdpr_SimTruth, sim_truth, true);
 CDPR_DDS_TOPIC_TRAITS(cdpr_SimCommand, sim_command, true);
+CDPR_DDS_TOPIC_TRAITS(cdpr_CalibrationTorque, calibration_torque, true);
 
 #undef CDPR_DDS_TOPIC_TRAITS
 
