@@ -41,7 +41,7 @@ TEST(CalibrationTorqueLimits, TheLargestTorqueHoldsThePlanningMaximumTension) {
   // ROMP: 2667 N * 0.060 m / 40 = 4.0 N·m; ROWC: 150 N * 0.040 m / 5 = 1.2 N·m.
   EXPECT_NEAR(CalibrationTorqueLimits::from_cell(test::cell("romp")).max_torque, 4.0005, 1e-3);
   EXPECT_NEAR(CalibrationTorqueLimits::from_cell(test::cell("rowc")).max_torque, 1.2, 1e-9);
-  EXPECT_NEAR(CalibrationTorqueLimits::from_cell(test::cell("romp")).guard_motor_speed, 0.05 / 1.5e-3, 1e-9);
+  EXPECT_NEAR(CalibrationTorqueLimits::from_cell(test::cell("romp")).guard_motor_speed, 0.01 / 1.5e-3, 1e-9);
 }
 
 TEST_F(CalibrationTorqueModeTest, AnEntryAtHomeAppliesTheRequestedTorquesUntilTheRequestsStop) {
@@ -116,7 +116,7 @@ TEST_F(CalibrationTorqueModeTest, TorqueModeEndsOnSafetyMotionSpeedBadTorqueAndO
   s.setpoint_moving = true;
   expect_end(nullptr, s, Refusal::kMotionStarted);
   s = running();
-  s.motor_speeds(0) = mode.limits().guard_motor_speed + 0.1;  // [rad/s] (ROMP: 33 rad/s = 0.05 m/s)
+  s.motor_speeds(0) = mode.limits().guard_motor_speed + 0.1;  // [rad/s] (ROMP: 6.7 rad/s = 0.01 m/s)
   expect_end(nullptr, s, Refusal::kMotorSpeed);
   auto too_much = request(session + 1, 5.0);
   enter(session + 1, 1.0);

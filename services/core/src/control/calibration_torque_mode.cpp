@@ -16,7 +16,7 @@ CalibrationTorqueLimits CalibrationTorqueLimits::from_cell(const CellModel& cell
   }
   limits.max_torque = std::isfinite(smallest) ? smallest : 0.0;
   constexpr double kEntryCableSpeed = 0.001;  // [m/s]
-  constexpr double kGuardCableSpeed = 0.05;   // [m/s]
+  constexpr double kGuardCableSpeed = 0.01;   // [m/s]
   if (largest_rho > 0.0) {
     limits.entry_motor_speed = kEntryCableSpeed / largest_rho;
     limits.guard_motor_speed = kGuardCableSpeed / largest_rho;

@@ -27,13 +27,14 @@ struct CalibrationTorqueLimits {
   double home_orientation_tolerance = 0.035; // [rad] rotation from the home orientation (2 deg)
   double entry_motor_speed = 0.5;            // [rad/s] every motor slower to enter (default: 1 mm/s
                                              // of cable; a held platform trembles by less)
-  double guard_motor_speed = 30.0;           // [rad/s] any motor faster in torque mode: leave it
-                                             // (default: a cable speed of 0.05 m/s, a platform
-                                             // falling or a cable slipping; letting the platform
-                                             // down onto the stops pays out a few mm per second)
+  double guard_motor_speed = 6.0;            // [rad/s] any motor faster in torque mode: leave it
+                                             // (default: a cable speed of 0.01 m/s: a platform
+                                             // that is not on its stops falls, or a cable slips;
+                                             // letting a supported platform down pays out less.
+                                             // ROMP without stops: caught after 7.7 mm of fall)
   double request_timeout = 0.2;              // [s] CALIBRATION_TORQUE_TIMEOUT_MS
   // max_torque = the smallest drive torque that holds the cell's planning maximum tension;
-  // entry_motor_speed = 1 mm/s and guard_motor_speed = 0.05 m/s of cable on the drive with the
+  // entry_motor_speed = 1 mm/s and guard_motor_speed = 0.01 m/s of cable on the drive with the
   // largest r_w / N.
   [[nodiscard]] static CalibrationTorqueLimits from_cell(const CellModel& cell);
 };
