@@ -1,11 +1,17 @@
 // The pure logic of cdpr-sim without processes: the drive supervisor (enable / watchdog / STO),
-// the fault injector's mapping of SimCommand, and the start state (loads, equilibrium).
+// the fault injector's mapping of SimCommand, the start state (loads, equilibrium) and the command
+// latency log of the latency benchmark.
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <unistd.h>
 
 #include "cdpr/model/cable_geometry.hpp"
+#include "cdpr/sim/command_latency_log.hpp"
 #include "cdpr/sim/drive_supervisor.hpp"
 #include "cdpr/sim/fault_injector.hpp"
 #include "cdpr/sim/sim_options.hpp"
@@ -139,6 +145,52 @@ TEST(FaultInjector, MapsRequestsAndExpiresDurationsOnTheDriveClock) {
   command.index = -1;
   EXPECT_TRUE(injector.apply(command, 0).accepted);
   EXPECT_FALSE(injector.faults().push.active);
+}
+
+TEST(CommandLatencyLog, KeepsTheFirstAnswerOfEachSentCycle) {
+  CommandLatencyLog log(100);
+  log.sent(7, 1'000'000);
+  log.arrived(6, 1'050'000);  // answers a cycle never sent: ignored
+  log.arrived(7, 1'080'000);
+  log.arrived(7, 1'500'000);  // a second command for cycle 7: the first one counts
+  log.sent(8, 3'000'000);
+  log.arrived(9, 3'010'000);  // a cycle not sent yet
+  log.arrived(8, 3'120'000);
+  const auto samples = log.samples();
+  ASSERT_EQ(samples.size(), 2U);
+  EXPECT_EQ(samples[0].cycle, 7U);
+  EXPECT_EQ(samples[0].latency_ns, 80'000);
+  EXPECT_EQ(samples[1].cycle, 8U);
+  EXPECT_EQ(samples[1].latency_ns, 120'000);
+  EXPECT_EQ(log.dropped(), 0U);
+}
+
+TEST(CommandLatencyLog, ACommandOlderThanTheWindowIsIgnoredAndTheCapacityIsKept) {
+  CommandLatencyLog log(2);
+  for (std::uint64_t k = 0; k <= CommandLatencyLog::kWindow; ++k) log.sent(k, static_cast<std::int64_t>(k) * 2 * kMs);
+  log.arrived(0, 0);  // slot of cycle 0 now holds cycle kWindow
+  EXPECT_TRUE(log.samples().empty());
+  log.arrived(CommandLatencyLog::kWindow, static_cast<std::int64_t>(CommandLatencyLog::kWindow) * 2 * kMs + 5);
+  log.arrived(CommandLatencyLog::kWindow - 1, static_cast<std::int64_t>(CommandLatencyLog::kWindow) * 2 * kMs);
+  log.arrived(CommandLatencyLog::kWindow - 2, static_cast<std::int64_t>(CommandLatencyLog::kWindow) * 2 * kMs);
+  ASSERT_EQ(log.samples().size(), 2U);
+  EXPECT_EQ(log.samples()[0].latency_ns, 5);
+  EXPECT_EQ(log.samples()[1].latency_ns, 2 * kMs);
+  EXPECT_EQ(log.dropped(), 1U) << "the third answer is beyond the capacity of 2";
+
+  const auto file = std::filesystem::temp_directory_path() / ("cdpr-latency-log-" + std::to_string(::getpid()) + ".txt");
+  log.write(file);
+  std::ifstream in(file);
+  std::string header, first, second, extra;
+  std::getline(in, header);
+  std::getline(in, first);
+  std::getline(in, second);
+  EXPECT_EQ(header, "# cycle latency_ns (dropped 1)");
+  EXPECT_EQ(first, std::to_string(CommandLatencyLog::kWindow) + " 5");
+  EXPECT_EQ(second, std::to_string(CommandLatencyLog::kWindow - 1) + " 2000000");
+  EXPECT_FALSE(std::getline(in, extra));
+  std::filesystem::remove(file);
+  EXPECT_THROW(log.write("/nonexistent-directory/latency.txt"), std::runtime_error);
 }
 
 TEST(SimSetup, LoadsResolveToPlatesAndNamedLoads) {

@@ -3,9 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <atomic>
 #include <csignal>
 #include <mutex>
+#include <optional>
+#include <vector>
 
 #include "cdpr/runtime/dds/qos_profiles.hpp"
 #include "cdpr/runtime/dds/reader.hpp"
@@ -44,6 +47,51 @@ TEST_F(Listeners, DeadlineMissedFiresOnlyAfterTheWriterStops) {
   ASSERT_TRUE(eventually([&] { return reader_misses.load() > 0; }, 3s));
   EXPECT_GE(std::chrono::steady_clock::now() - stopped, 50ms);
   EXPECT_TRUE(eventually([&] { return writer_misses.load() > 0; }, 3s));
+}
+
+TEST_F(Listeners, ADataListenerReadsWhatArrivedAndTheOwnersTakeStillGetsEverySample) {
+  // The pattern of cdpr-sim --command-latency-out: the listener looks (read_unread), the owner's
+  // thread takes.
+  dds::Qos qos = dds::qos_for(dds::TopicKind::drive_command, 500.0);
+  qos.keep_last(16);  // the five samples stay until the take
+  std::mutex mutex;
+  std::vector<std::uint64_t> seen;
+  std::optional<dds::Reader<cdpr_DriveCommand>> reader;
+  std::atomic<bool> listening{false};
+  dds::ReaderCallbacks callbacks;
+  callbacks.on_data_available = [&] {
+    if (!listening.load()) return;
+    std::array<cdpr_DriveCommand, 8> batch{};
+    const auto read = reader->read_unread(batch);
+    const std::lock_guard lock(mutex);
+    for (std::size_t i = 0; i < read.count; ++i) seen.push_back(batch[i].cycle);
+  };
+  reader.emplace(subscriber_, qos, callbacks);
+  listening = true;
+  dds::Writer<cdpr_DriveCommand> writer(publisher_, qos);
+  ASSERT_TRUE(writer.wait_for_readers(1, kDiscoveryTimeout));
+  cdpr_DriveCommand command{};
+  for (std::uint64_t k = 1; k <= 5; ++k) {
+    command.cycle = k;
+    ASSERT_EQ(writer.write(command), dds::WriteResult::ok);
+  }
+  ASSERT_TRUE(eventually([&] {
+    const std::lock_guard lock(mutex);
+    return seen.size() == 5;
+  }));
+  {
+    const std::lock_guard lock(mutex);
+    EXPECT_EQ(seen, (std::vector<std::uint64_t>{1, 2, 3, 4, 5})) << "each sample read once, in order";
+  }
+  std::array<cdpr_DriveCommand, 8> again{};
+  EXPECT_EQ(reader->read_unread(again).count, 0U) << "read samples are not unread any more";
+  std::array<cdpr_DriveCommand, 8> taken{};
+  const auto result = reader->take_all(taken);
+  ASSERT_EQ(result.count, 5U) << "reading left the samples for the take";
+  EXPECT_EQ(taken[0].cycle, 1U);
+  EXPECT_EQ(taken[4].cycle, 5U);
+  listening = false;
+  reader.reset();
 }
 
 TEST_F(Listeners, MatchedCallbacksCountPeers) {

@@ -4,8 +4,10 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <mutex>
 #include <stdexcept>
 
 #include "cdpr/control/calibration_torque_mode.hpp"
@@ -26,8 +28,7 @@ namespace dds = runtime::dds;
 
 namespace {
 
-constexpr dds::WaitSet::Token kStateToken = 1;
-constexpr dds::WaitSet::Token kStopToken = 2;
+constexpr dds::WaitSet::Token kStopToken = 1;
 constexpr std::uint64_t kSetpointStaleCycles = 5;  // architecture.md: PlatformSetpoint deadline
 static_assert(static_cast<int>(CalibrationRefusalCode::kMotionStarted) == cdpr_CALIBRATION_REFUSAL_MOTION_STARTED,
               "CalibrationRefusalCode mirrors idl CalibrationRefusal");
@@ -117,6 +118,9 @@ ControlCycleOptions cycle_options(const ControlServiceOptions& options, const Ce
 struct ControlService::Impl {
   explicit Impl(ControlServiceOptions opts);
   int run();
+  // DriveState listener: runs the cycle on the DDS thread that delivered the sample (no second
+  // thread wake-up between the drives' state and the command, see run()).
+  void on_state_available();
   void on_state(const cdpr_DriveState& state);
   void take_side_topics();
   void start_from(const cdpr_DriveState& state);
@@ -144,6 +148,12 @@ struct ControlService::Impl {
   dds::WaitSet waitset;
   std::chrono::nanoseconds period;
   double period_s;  // [s]
+
+  // Dispatch: the listener runs cycles only between run()'s start and its end (cycle_mutex held
+  // for each cycle; `accepting` flips under it, so no cycle runs once run() returns).
+  std::mutex cycle_mutex;
+  bool accepting = false;
+  std::atomic<bool> cycled{false};  // a cycle has run (lifecycle ACTIVE)
 
   // Latest inputs.
   cdpr_DriveState state{};
@@ -183,7 +193,12 @@ ControlService::Impl::Impl(ControlServiceOptions opts)
       fk(cell),
       host(runtime::ServiceHostSettings{.name = "control", .options = options.service, .cell_name = cell.name,
                                         .rate_hz = cell.control.rate}),
-      state_reader(host.make_reader<cdpr_DriveState>()),
+      state_reader(host.make_reader<cdpr_DriveState>(dds::ReaderCallbacks{
+          .on_data_available = [this] { on_state_available(); },
+          .on_deadline_missed = {},
+          .on_liveliness_changed = {},
+          .on_subscription_matched = {},
+          .on_incompatible_qos = {}})),
       setpoint_reader(host.make_reader<cdpr_PlatformSetpoint>()),
       tension_reader(host.make_reader<cdpr_CableTension>()),
       payload_reader(host.make_reader<cdpr_PayloadEstimate>()),
@@ -196,7 +211,6 @@ ControlService::Impl::Impl(ControlServiceOptions opts)
       period(std::chrono::nanoseconds(std::llround(1e9 / cell.control.rate))),
       period_s(1.0 / cell.control.rate),
       calibration(CalibrationTorqueLimits::from_cell(cell)) {
-  waitset.attach(state_reader, kStateToken);
   waitset.attach(host.stop_guard(), kStopToken);
   jet_ramp = WaterJetRamp(cell.water_jet);
   if (options.known_mass) {
@@ -480,19 +494,38 @@ void ControlService::Impl::publish_status(const ControlOutput& out, std::int64_t
   (void)status_writer.write(status);
 }
 
+void ControlService::Impl::on_state_available() {
+  const std::lock_guard lock(cycle_mutex);
+  if (!accepting) return;
+  cdpr_DriveState s{};
+  if (state_reader.take_latest(s).count == 0) return;
+  on_state(s);
+  cycled.store(true, std::memory_order_release);
+}
+
+// The cycle runs in the DriveState listener, on Cyclone's receive thread (synchronous delivery):
+// the command leaves on the thread that took the drives' state off the socket, one thread wake-up
+// per cycle instead of two (receive thread, then a waiting service thread). This thread only
+// watches the lifecycle. With --rt-priority the receive thread inherits SCHED_FIFO (service_host).
 int ControlService::Impl::run() {
   host.set_state(runtime::LifecycleState::ready);
-  std::array<dds::WaitSet::Token, 2> fired{};
+  {
+    const std::lock_guard lock(cycle_mutex);
+    accepting = true;
+  }
+  on_state_available();  // a DriveState that arrived before run()
+  std::array<dds::WaitSet::Token, 1> fired{};
   bool active = false;
   while (!host.stop_requested()) {
     (void)waitset.wait(std::chrono::milliseconds(100), fired);
-    cdpr_DriveState s{};
-    if (state_reader.take_latest(s).count == 0) continue;
-    on_state(s);
-    if (!active) {
+    if (!active && cycled.load(std::memory_order_acquire)) {
       host.set_state(runtime::LifecycleState::active);
       active = true;
     }
+  }
+  {
+    const std::lock_guard lock(cycle_mutex);
+    accepting = false;
   }
   host.set_state(runtime::LifecycleState::stopping);
   return host.finish();

@@ -123,6 +123,9 @@ void add_sim_options(CLI::App& app, SimOptions& options) {
   app.add_option("--seed", options.seed, "Noise seed (default: the cell's simulation seed)");
   app.add_flag("--home-stops", options.home_stops,
                "Model the home stops: the platform rests on seats at the cell's home pose (manual calibration)");
+  app.add_option("--command-latency-out", options.command_latency_file,
+                 "Write each cycle's DriveState-written -> DriveCommand-arrived latency to FILE at exit "
+                 "(the first 10 minutes; tests/latency/drive_latency)");
   app.add_flag("--require-safety", options.require_safety,
                "Drives enable only once a SafetyState allows it (default off until cdpr-safety exists)");
 }

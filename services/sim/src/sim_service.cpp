@@ -5,8 +5,10 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -18,6 +20,7 @@
 #include "cdpr/runtime/service/monotonic_clock.hpp"
 #include "cdpr/runtime/service/periodic_timer.hpp"
 #include "cdpr/runtime/service/service_host.hpp"
+#include "cdpr/sim/command_latency_log.hpp"
 #include "cdpr/sim/drive_supervisor.hpp"
 #include "cdpr/sim/fault_injector.hpp"
 #include "cdpr/sim/sim_setup.hpp"
@@ -107,6 +110,7 @@ struct SimService::Impl {
   // One drive cycle: supervisor, plant step, publication. `forced_stop` = shutdown path.
   void do_cycle(bool forced_stop);
   void publish();
+  void on_command_available() noexcept;  // --command-latency-out: stamps arriving commands
   void update_lifecycle(const DriveSupervisorOutput& out);
   void drop_start_plate();
 
@@ -117,6 +121,11 @@ struct SimService::Impl {
   bool start_plate_attached = false;
   double period_s;
   std::int64_t period_ns;
+
+  // --command-latency-out: before the reader whose listener feeds it.
+  std::unique_ptr<CommandLatencyLog> latency_log;
+  std::atomic<bool> latency_listening{false};  // the reader exists (set at the end of the constructor)
+  std::array<cdpr_DriveCommand, 8> latency_buffer{};
 
   runtime::ServiceHost host;
   dds::Writer<cdpr_DriveState> drive_state_writer;
@@ -171,6 +180,9 @@ SimService::Impl::Impl(SimServiceSettings settings)
       load(resolve_load(cell, options.load)),
       period_s(1.0 / cell.control.rate),
       period_ns(std::llround(1e9 / cell.control.rate)),
+      latency_log(options.command_latency_file.empty()
+                      ? nullptr
+                      : std::make_unique<CommandLatencyLog>(static_cast<std::size_t>(600.0 * cell.control.rate))),
       host(runtime::ServiceHostSettings{.name = "sim",
                                         .options = options.service,
                                         .cell_name = cell.name,
@@ -180,7 +192,13 @@ SimService::Impl::Impl(SimServiceSettings settings)
       drive_state_writer(host.make_writer<cdpr_DriveState>()),
       truth_writer(host.make_writer<cdpr_SimTruth>()),
       io_state_writer(host.make_writer<cdpr_IoState>()),
-      command_reader(host.make_reader<cdpr_DriveCommand>()),
+      command_reader(host.make_reader<cdpr_DriveCommand>(
+          latency_log ? dds::ReaderCallbacks{.on_data_available = [this] { on_command_available(); },
+                                             .on_deadline_missed = {},
+                                             .on_liveliness_changed = {},
+                                             .on_subscription_matched = {},
+                                             .on_incompatible_qos = {}}
+                      : dds::ReaderCallbacks{})),
       safety_reader(host.make_reader<cdpr_SafetyState>()),
       io_command_reader(host.make_reader<cdpr_IoCommand>()),
       sim_command_reader(host.make_reader<cdpr_SimCommand>()),
@@ -193,6 +211,7 @@ SimService::Impl::Impl(SimServiceSettings settings)
           .require_safety = options.require_safety}),
       faults(1.0 / cell.control.rate) {
   if (cell.force_sensors.present) tension_writer.emplace(host.make_writer<cdpr_CableTension>());
+  latency_listening.store(latency_log != nullptr, std::memory_order_release);
   waitset.attach(command_reader, kCommandToken);
   waitset.attach(host.stop_guard(), kStopToken);
   if (options.mode == SimMode::kLockstep) {
@@ -264,6 +283,14 @@ void SimService::Impl::drain_commands() noexcept {
     }
     if (result.count < command_buffer.size()) return;
   }
+}
+
+// Reads (does not take) the commands that arrived: drain_commands still takes every one.
+void SimService::Impl::on_command_available() noexcept {
+  if (!latency_listening.load(std::memory_order_acquire)) return;
+  const std::int64_t now = runtime::monotonic_now_ns();
+  const dds::TakeResult result = command_reader.read_unread(latency_buffer);
+  for (std::size_t i = 0; i < result.count; ++i) latency_log->arrived(latency_buffer[i].cycle, now);
 }
 
 void SimService::Impl::take_safety_state() {
@@ -544,6 +571,7 @@ void SimService::Impl::publish() {
     drive_state.drive_fault[i] = bits;
   }
   drive_state.sto = cycle > 0 ? input.sto : false;
+  if (latency_log) latency_log->sent(cycle, runtime::monotonic_now_ns());
   (void)drive_state_writer.write(drive_state);
 }
 
@@ -631,6 +659,16 @@ int SimService::Impl::run() {
     run_realtime();
   }
   shutdown_safely();
+  if (latency_log) {
+    latency_listening.store(false, std::memory_order_release);
+    try {
+      latency_log->write(options.command_latency_file);
+      spdlog::info("sim: {} command latencies written to {}", latency_log->samples().size(),
+                   options.command_latency_file);
+    } catch (const std::exception& e) {
+      spdlog::error("sim: {}", e.what());
+    }
+  }
   return host.finish();
 }
 

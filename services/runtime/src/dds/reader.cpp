@@ -120,6 +120,25 @@ Qos ReaderBase::qos() const {
   return result;
 }
 
+TakeResult ReaderBase::read_unread_copy(void* out, std::size_t sample_size, std::size_t capacity) noexcept {
+  auto* destination = static_cast<std::byte*>(out);
+  const std::size_t room = std::min(kTakeBatch, capacity);
+  if (room == 0) return {TakeStatus::no_data, 0};
+  std::array<void*, kTakeBatch> loans{};  // loans[0] == nullptr: Cyclone lends its buffer
+  std::array<dds_sample_info_t, kTakeBatch> sample_infos{};
+  const int32_t read = dds_read_mask(reader_.handle(), loans.data(), sample_infos.data(), room,
+                                     static_cast<uint32_t>(room), DDS_NOT_READ_SAMPLE_STATE);
+  if (read < 0) return {TakeStatus::error, 0};
+  const LoanGuard loan(reader_.handle(), loans.data(), read);
+  std::size_t copied = 0;
+  for (std::size_t i = 0; i < static_cast<std::size_t>(read); ++i) {
+    if (!sample_infos[i].valid_data) continue;
+    std::memcpy(destination + copied * sample_size, loans[i], sample_size);
+    ++copied;
+  }
+  return {copied > 0 ? TakeStatus::ok : TakeStatus::no_data, copied};
+}
+
 TakeResult ReaderBase::take_copy(void* out, std::size_t sample_size, std::size_t capacity, SampleInfo* infos,
                                  std::size_t info_capacity, bool latest_only) noexcept {
   auto* destination = static_cast<std::byte*>(out);

@@ -406,6 +406,9 @@ void ProcessGroup::poll_statuses() {
     view.pid = status.pid;
     view.last_cycle = status.last_cycle;
     view.cycles = status.cycles;
+    view.compute_p50_ns = status.compute_p50_ns;
+    view.compute_p99_ns = status.compute_p99_ns;
+    view.compute_max_ns = status.compute_max_ns;
     statuses_[view.name] = std::move(view);
   });
 }

@@ -74,6 +74,7 @@ struct SimOptions {
   std::optional<unsigned> seed;
   bool require_safety = false;
   bool home_stops = false;              // the platform rests on stops at the home pose (plant.hpp)
+  std::string command_latency_file;     // empty = none (command_latency_log.hpp, written at exit)
 };
 
 // Registers the options on `app`, writing into `options` (which must outlive parsing).

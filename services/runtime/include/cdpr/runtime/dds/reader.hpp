@@ -72,6 +72,9 @@ class ReaderBase {
   [[nodiscard]] TakeResult take_copy(void* out, std::size_t sample_size, std::size_t capacity,
                                      SampleInfo* infos, std::size_t info_capacity,
                                      bool latest_only) noexcept;
+  // Loaned read of up to `capacity` valid samples not read before (they stay in the reader for a
+  // later take, marked read).
+  [[nodiscard]] TakeResult read_unread_copy(void* out, std::size_t sample_size, std::size_t capacity) noexcept;
   // Take into caller samples (not a loan), valid or not; infos[i] tells. count = samples taken.
   [[nodiscard]] TakeResult take_into(void** samples, SampleInfo* infos, std::size_t count) noexcept;
 
@@ -95,6 +98,14 @@ class Reader : public ReaderBase {
     requires HeapFreeTopicType<T>
   {
     return take_copy(&out, sizeof(T), 1, info, info != nullptr ? 1 : 0, true);
+  }
+
+  // Heap-free types: copies of up to out.size() samples not read before, oldest first, without
+  // taking them (a listener can look at what arrived while the owner's take still gets every sample).
+  [[nodiscard]] TakeResult read_unread(std::span<T> out) noexcept
+    requires HeapFreeTopicType<T>
+  {
+    return read_unread_copy(out.data(), sizeof(T), out.size());
   }
 
   // Heap-free types: up to out.size() valid samples, oldest first; infos (optional) in parallel.

@@ -89,6 +89,9 @@ struct ServiceStatusView {
   std::int32_t pid = 0;
   std::uint64_t last_cycle = 0;
   std::uint64_t cycles = 0;
+  std::int64_t compute_p50_ns = 0;  // ServiceStatus compute-time figures since the service started
+  std::int64_t compute_p99_ns = 0;
+  std::int64_t compute_max_ns = 0;
 };
 
 struct ReadyResult {
