@@ -153,72 +153,132 @@ INSTANTIATE_TEST_SUITE_P(Rowc, ServiceLoss,
 
 // Overwhelming lateral force on ROWC (cells.md, seed §5.4): along -y during the test line, growing
 // at 50 N/s (to at most 130 N) until the tension distribution becomes infeasible within
-// [10, 150] N (about 91 N) and the cell stops; from then on the force stays at its level (the
-// seed's experiment: the force grows until the robot stops). TC2 saturates its controller wrench at
-// the edge of the feasible set, the infeasibility is an STO (ROWC cell file), and the drives keep
-// their torque until the brakes hold (stops.torque_until_braked); the braked cables then carry the
-// push, but not at rest: see the bounds below. Not held by any stop (measured, for the record): the push growing on to 130 N, 1.4 times
-// the capacity, throws the braked platform (0.85 m); with an SS1 stop instead of the STO the
-// drives at their bounds are pushed away already at 100 N (0.86 m, 0.7 m/s).
-TEST(Faults, OverwhelmingSideForceOnRowcStopsWithinBounds) {
-  TestSummary summary;
-  ScenarioOptions options = scenario_options("rowc", 12);
+// [10, 150] N (about 91 N) and the cell stops (the seed's experiment: the force grows until the
+// robot stops); then the force either stays at its level or ends with the stop. TC2 saturates its
+// controller wrench at the edge of the feasible set, the infeasibility is an STO (ROWC cell file),
+// and the drives keep their torque until the brakes hold (stops.torque_until_braked); braked, the
+// cables carry a push that stays, but not at rest: see the bounds below. Not held by any stop
+// (measured, for the record): the push growing on to 130 N, 1.4 times the capacity, throws the
+// braked platform (0.85 m); with an SS1 stop instead of the STO the drives at their bounds are
+// pushed away already at 100 N (0.86 m, 0.7 m/s).
+
+// What the side-push cases measure from the STO on (true values, SimTruth).
+struct SidePushFigures {
+  double force = 0.0;                             // [N] at the stop
+  double excursion = 0.0;                         // [m] from the STO pose
+  double braking_min = 1e300, braking_max = 0.0;  // [N] until every brake holds
+  double held_min = 1e300, held_max = 0.0;        // [N] braked
+  double end_min = 1e300, end_max = 0.0;          // [N] over the last 0.5 s
+  double end_speed = 0.0;                         // [m/s]
+  std::string causes;
+};
+
+// The push grows along -y at 50 N/s until the cell stops; then `let_go` ends it (the water jet,
+// the cell's own side force, is cut by the STO; a person pushing lets go), otherwise it stays at
+// its level.
+SidePushFigures side_push_on_rowc(bool let_go, std::uint32_t seed, const char* row, double observe_s) {
+  SidePushFigures f;
+  ScenarioOptions options = scenario_options("rowc", seed);
   options.trace = true;
   FaultScenario scenario(options);
   scenario.start();
-  if (HasFatalFailure()) return;
+  if (::testing::Test::HasFatalFailure()) return f;
   const CellModel& cell = test::cell("rowc");
   constexpr double kRamp = 50.0;   // [N/s]
   constexpr double kLimit = 130.0;  // [N]
   scenario.sim_fault(cdpr_SIM_FAULT_PUSH_WRENCH_RAMP, -1, {0.0, -kLimit, 0.0, 0.0, 0.0, 0.0}, kRamp / kLimit);
   const std::uint64_t push_cycle = scenario.fault_cycle();
   const auto sto_cycle = scenario.wait_for_sto(4.0);
-  ASSERT_TRUE(sto_cycle.has_value()) << "no stop within 4 s of the push (up to 130 N)";
-  const double force = std::min(kLimit, kRamp * static_cast<double>(*sto_cycle - push_cycle) / cell.control.rate);
-  // The push stays at its level: ramp 0 = at once to `force`, the push's start is kept.
-  scenario.sim_fault(cdpr_SIM_FAULT_PUSH_WRENCH_RAMP, -1, {0.0, -force, 0.0, 0.0, 0.0, 0.0}, 0.0);
-  const Reaction reaction = scenario.observe(4.0);
-  scenario.write_row("push-force-rowc", reaction);
-  const std::string causes = causes_text(reaction);
-  EXPECT_TRUE(reaction.cause_codes.count(cdpr_SAFETY_CAUSE_TDA_INFEASIBLE) > 0) << "causes: " << causes;
-  ASSERT_TRUE(reaction.brake_cycles.has_value()) << "the drives never braked; causes: " << causes;
-  // From the STO on: excursion from the STO pose, tensions until the brakes hold and after.
+  EXPECT_TRUE(sto_cycle.has_value()) << "no stop within 4 s of the push (up to 130 N)";
+  if (!sto_cycle) return f;
+  f.force = std::min(kLimit, kRamp * static_cast<double>(*sto_cycle - push_cycle) / cell.control.rate);
+  if (let_go) {
+    scenario.sim_fault(cdpr_SIM_FAULT_PUSH_WRENCH_RAMP, -1, {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, 0.0);  // push ended
+  } else {
+    // The push stays at its level: ramp 0 = at once to `force`, the push's start is kept.
+    scenario.sim_fault(cdpr_SIM_FAULT_PUSH_WRENCH_RAMP, -1, {0.0, -f.force, 0.0, 0.0, 0.0, 0.0}, 0.0);
+  }
+  const Reaction reaction = scenario.observe(observe_s);
+  scenario.write_row(row, reaction);
+  f.causes = causes_text(reaction);
+  EXPECT_TRUE(reaction.cause_codes.count(cdpr_SAFETY_CAUSE_TDA_INFEASIBLE) > 0) << "causes: " << f.causes;
+  EXPECT_TRUE(reaction.brake_cycles.has_value()) << "the drives never braked; causes: " << f.causes;
   const auto& trace = scenario.trace();
   const auto sto = std::find_if(trace.begin(), trace.end(),
                                 [&](const TraceSample& t) { return t.cycle >= *sto_cycle && t.sto; });
-  ASSERT_NE(sto, trace.end());
+  EXPECT_NE(sto, trace.end());
+  if (sto == trace.end()) return f;
   const Vec3 at_sto(sto->position[0], sto->position[1], sto->position[2]);
-  double excursion = 0.0;
-  double braking_min = 1e300, braking_max = 0.0, held_min = 1e300, held_max = 0.0;
+  const std::uint64_t end_window = static_cast<std::uint64_t>(0.5 * cell.control.rate);
+  const std::uint64_t last_cycle = trace.back().cycle;
   bool braked = false;
   for (auto it = sto; it != trace.end(); ++it) {
     const Vec3 p(it->position[0], it->position[1], it->position[2]);
-    excursion = std::max(excursion, (p - at_sto).norm());
+    f.excursion = std::max(f.excursion, (p - at_sto).norm());
     braked = braked || it->all_brakes;
     for (double t : it->tension) {
-      (braked ? held_min : braking_min) = std::min(braked ? held_min : braking_min, t);
-      (braked ? held_max : braking_max) = std::max(braked ? held_max : braking_max, t);
+      (braked ? f.held_min : f.braking_min) = std::min(braked ? f.held_min : f.braking_min, t);
+      (braked ? f.held_max : f.braking_max) = std::max(braked ? f.held_max : f.braking_max, t);
+      if (it->cycle + end_window >= last_cycle) {
+        f.end_min = std::min(f.end_min, t);
+        f.end_max = std::max(f.end_max, t);
+      }
     }
   }
   const TraceSample& last = trace.back();
-  const double end_speed = Vec3(last.twist[0], last.twist[1], last.twist[2]).norm();
-  summary["force_at_stop_n"] = force;
-  summary["excursion_after_sto_mm"] = excursion * 1000.0;
-  summary["tension_until_braked_n"] = {braking_min, braking_max};
-  summary["tension_braked_n"] = {held_min, held_max};
-  summary["end_speed_m_s"] = end_speed;
-  std::printf("[faults] side push on ROWC: STO at %.1f N, excursion after it %.1f mm, tensions until braked "
-              "%.1f .. %.1f N, braked %.1f .. %.1f N, speed at the end %.3f m/s\n",
-              force, excursion * 1000.0, braking_min, braking_max, held_min, held_max, end_speed);
-  EXPECT_GT(force, 80.0) << "[N] stopped before the distribution's limit";
-  EXPECT_GT(braking_min, 0.0) << "[N] a cable went slack before the brakes held";
-  EXPECT_LT(braking_max, cell.tension.max * 1.1) << "[N] until the brakes hold";
+  f.end_speed = Vec3(last.twist[0], last.twist[1], last.twist[2]).norm();
+  return f;
+}
+
+void record(TestSummary& summary, const SidePushFigures& f, const char* what) {
+  summary["force_at_stop_n"] = f.force;
+  summary["excursion_after_sto_mm"] = f.excursion * 1000.0;
+  summary["tension_until_braked_n"] = {f.braking_min, f.braking_max};
+  summary["tension_braked_n"] = {f.held_min, f.held_max};
+  summary["tension_last_0_5_s_n"] = {f.end_min, f.end_max};
+  summary["end_speed_m_s"] = f.end_speed;
+  std::printf("[faults] side push on ROWC, %s: STO at %.1f N, excursion after it %.1f mm, tensions until braked "
+              "%.1f .. %.1f N, braked %.1f .. %.1f N, last 0.5 s %.1f .. %.1f N, speed at the end %.3f m/s\n",
+              what, f.force, f.excursion * 1000.0, f.braking_min, f.braking_max, f.held_min, f.held_max, f.end_min,
+              f.end_max, f.end_speed);
+}
+
+TEST(Faults, OverwhelmingSideForceOnRowcStopsWithinBounds) {
+  TestSummary summary;
+  const SidePushFigures f = side_push_on_rowc(false, 12, "push-force-rowc", 4.0);
+  if (HasFailure()) return;
+  record(summary, f, "push held");
+  const CellModel& cell = test::cell("rowc");
+  EXPECT_GT(f.force, 80.0) << "[N] stopped before the distribution's limit";
+  EXPECT_GT(f.braking_min, 0.0) << "[N] a cable went slack before the brakes held";
+  EXPECT_LT(f.braking_max, cell.tension.max * 1.1) << "[N] until the brakes hold";
   // Braked, the platform rocks on its cables (one of them slack at times, little damping in the
-  // simulated cables): measured 24 mm, peak 253 N, 0.08 m/s after 4 s. Bounds that a thrown
-  // platform (0.85 m, 1.4 kN, 0.7 m/s) fails by far.
-  EXPECT_LT(excursion, 0.05) << "[m] from the STO pose; causes: " << causes;
-  EXPECT_LT(held_max, 400.0) << "[N] braked";
-  EXPECT_LT(end_speed, 0.2) << "[m/s] thrown";
+  // simulated cables): measured 24 mm, peak 253 N, 0.08 m/s after 4 s. A push beyond what any
+  // tensions in [10, 150] N balance cannot be carried by locked cables within those bounds either.
+  // Bounds that a thrown platform (0.85 m, 1.4 kN, 0.7 m/s) fails by far.
+  EXPECT_LT(f.excursion, 0.05) << "[m] from the STO pose; causes: " << f.causes;
+  EXPECT_LT(f.held_max, 400.0) << "[N] braked";
+  EXPECT_LT(f.end_speed, 0.2) << "[m/s] thrown";
+}
+
+// The same push, ended with the stop: the braked cell ends at rest within [10, 150] N. The release
+// at the STO, while the drives still hold the torques that balanced the push (brake delay), throws
+// the platform back on its cables (measured: 7.4 N at least until the brakes hold, no slack); braked,
+// it rocks on its cables for seconds (0.033 m/s 4 s after the stop, 0.024 m/s 8 s after) with every
+// tension inside the bounds (43.8 .. 103.1 N over the last 0.5 s).
+TEST(Faults, OverwhelmingSideForceOnRowcEndedByTheStopEndsWithinBounds) {
+  TestSummary summary;
+  const SidePushFigures f = side_push_on_rowc(true, 14, "push-force-ended-rowc", 8.0);
+  if (HasFailure()) return;
+  record(summary, f, "push ended by the stop");
+  const CellModel& cell = test::cell("rowc");
+  EXPECT_GT(f.force, 80.0) << "[N] stopped before the distribution's limit";
+  EXPECT_GT(f.braking_min, 0.0) << "[N] a cable went slack before the brakes held";
+  EXPECT_LT(f.braking_max, cell.tension.max * 1.1) << "[N] until the brakes hold";
+  EXPECT_GE(f.end_min, cell.tension.min) << "[N] the braked cell at the end; causes: " << f.causes;
+  EXPECT_LE(f.end_max, cell.tension.max) << "[N] the braked cell at the end; causes: " << f.causes;
+  EXPECT_LT(f.end_speed, 0.05) << "[m/s] rocking, not thrown";
+  EXPECT_LT(f.excursion, 0.05) << "[m] from the STO pose";
 }
 
 TEST(Faults, PlateDropOnRompIsDetected) {

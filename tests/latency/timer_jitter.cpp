@@ -7,6 +7,7 @@
 //
 //   timer_jitter [--period-us 2000] [--duration 60] [--rt-priority 0] [--json FILE]
 //
+// SIGINT / SIGTERM end the measurement early (the figures so far are printed and written).
 // Exit status 0; the figures are the result (the soak test runs it beside the cell).
 
 #include <CLI/CLI.hpp>
@@ -16,6 +17,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
@@ -27,6 +29,9 @@
 namespace {
 
 constexpr std::int64_t kNs = 1'000'000'000;
+std::atomic<bool> g_stop{false};
+
+extern "C" void on_signal(int) { g_stop.store(true); }
 
 struct Late {
   std::int64_t at_ns;    // [ns] since the start, when the thread should have woken
@@ -66,10 +71,10 @@ void run_thread(ThreadFigures& figures, std::int64_t start_ns, std::int64_t peri
     }
   }
   figures.late_ns.reserve(static_cast<std::size_t>(cycles));
-  for (std::int64_t k = 1; k <= cycles; ++k) {
+  for (std::int64_t k = 1; k <= cycles && !g_stop.load(std::memory_order_relaxed); ++k) {
     const std::int64_t due = start_ns + k * period_ns;
     timespec t{static_cast<time_t>(due / kNs), static_cast<long>(due % kNs)};
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) != 0) {
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) != 0 && !g_stop.load()) {
     }
     const std::int64_t late = now_ns() - due;
     figures.late_ns.push_back(late);
@@ -91,6 +96,11 @@ int main(int argc, char** argv) {
   app.add_option("--json", json_file, "write the figures as JSON");
   CLI11_PARSE(app, argc, argv);
 
+  struct sigaction action{};
+  action.sa_handler = on_signal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
   const unsigned cpus = std::max(1U, std::thread::hardware_concurrency());
   const std::int64_t period_ns = static_cast<std::int64_t>(period_us) * 1000;
   const auto cycles = static_cast<std::int64_t>(duration * 1e9 / static_cast<double>(period_ns));

@@ -8,11 +8,17 @@
 #   - no slipped drive cycles (cdpr-sim's realtime clock), compute overruns (cycles whose compute
 #     time exceeded the period, from ServiceStatus) below 0.1 % of the cycles of every service;
 #   - the recordings never exceed their budget (+ one file being written).
-# Usage: soak_test.sh CDPR_LAUNCH WORK_DIR [SECONDS]   (CDPR_SOAK_SECONDS overrides SECONDS)
+# With TIMER_JITTER (tests/latency/timer_jitter) it runs beside the cell at the simulator's priority
+# and the summary says how late this machine woke a waiting thread meanwhile: a machine that stalls
+# threads longer than the 10 ms DriveCommand deadline cannot hold it, whatever the services do.
+# Usage: soak_test.sh CDPR_LAUNCH WORK_DIR [SECONDS [TIMER_JITTER]]   (CDPR_SOAK_SECONDS overrides SECONDS;
+#        CDPR_SOAK_RT_PRIORITY, default 50, is the --rt-priority of the cell, 0 for normal scheduling)
 set -euo pipefail
 launch=$1
 work=$2
 seconds=${CDPR_SOAK_SECONDS:-${3:-600}}
+timer_jitter=${4:-}
+rt_priority=${CDPR_SOAK_RT_PRIORITY:-50}   # SCHED_FIFO of the loop services (0: normal scheduling)
 budget_mb=64
 file_mb=16
 
@@ -24,12 +30,20 @@ partition="soak-$$"
 samples="$run_dir/rss.tsv"
 
 echo "soak: ROWC cleaning raster, realtime, ${seconds} s, recorder budget ${budget_mb} MiB, run dir $run_dir"
-"$launch" rowc --realtime --rt-priority 50 --headless --program rowc-cleaning --repeat --duration "$seconds" \
+rt_option=()
+((rt_priority > 0)) && rt_option=(--rt-priority "$rt_priority")
+"$launch" rowc --realtime "${rt_option[@]}" --headless --program rowc-cleaning --repeat --duration "$seconds" \
   --record --record-max-total-mb "$budget_mb" --record-max-file-mb "$file_mb" \
   --run-dir "$run_dir" --report "$run_dir/report.json" --domain "$domain" --partition "$partition" \
   >"$run_dir/launcher.out" 2>&1 &
 launcher=$!
+jitter=
+if [[ -n "$timer_jitter" ]]; then
+  "$timer_jitter" --duration "$((seconds + 30))" --rt-priority "$rt_priority" --json "$run_dir/jitter.json" >"$run_dir/jitter.out" 2>&1 &
+  jitter=$!
+fi
 cleanup() {
+  [[ -n "$jitter" ]] && kill "$jitter" 2>/dev/null || true
   if kill -0 "$launcher" 2>/dev/null; then
     kill -INT "$launcher" 2>/dev/null || true
     for _ in $(seq 1 100); do kill -0 "$launcher" 2>/dev/null || break; sleep 0.1; done
@@ -78,6 +92,11 @@ wait "$launcher"
 status=$?
 set -e
 trap - EXIT
+# timer_jitter writes its figures when it ends: stop it (SIGINT is not handled: let it run out, bounded).
+if [[ -n "$jitter" ]]; then
+  kill -0 "$jitter" 2>/dev/null && kill -TERM "$jitter" 2>/dev/null || true
+  wait "$jitter" 2>/dev/null || true
+fi
 echo "soak: launcher exit status $status"
 tail -n 3 "$run_dir/launcher.out"
 
@@ -141,6 +160,17 @@ if not files:
     failures.append("no recording written")
 if max_disk > (budget_mb + file_mb) * 2**20:
     failures.append(f"recordings reached {max_disk} bytes, budget {budget_mb} MiB + one {file_mb} MiB file")
+jitter_file = os.path.join(run_dir, "jitter.json")
+if os.path.exists(jitter_file):
+    j = json.load(open(jitter_file))
+    over = sum(c["over_10ms"] for c in j["cpus"])
+    policy = f"SCHED_FIFO {j['rt_priority']}" if j["rt_priority"] > 0 else "normal scheduling"
+    print(f"soak: this machine meanwhile (timer_jitter, {policy}, every CPU): a waiting thread "
+          f"woke up to {j['max_us']/1000:.1f} ms late, {over} times over 10 ms, "
+          f"{j['machine_stalls_over_1ms']} stalls of every CPU at once over 1 ms (longest {j['machine_stall_max_ms']:.1f} ms)")
+    if failures and over > 0:
+        print("soak: the machine stalled threads for longer than the 10 ms DriveCommand deadline: "
+              "a realtime cell cannot hold it here, whatever the services do")
 for f in failures:
     print("soak: FAIL:", f)
 sys.exit(1 if failures else 0)

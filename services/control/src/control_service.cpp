@@ -8,9 +8,11 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 
 #include "cdpr/control/calibration_torque_mode.hpp"
+#include "cdpr/control/stale_setpoint.hpp"
 #include "cdpr/estimation/forward_kinematics.hpp"
 #include "cdpr/model/pose.hpp"
 #include "cdpr/model/water_jet_ramp.hpp"
@@ -173,6 +175,14 @@ struct ControlService::Impl {
   WaterJetRamp jet_ramp;                // its reaction [N, N·m] (cell.water_jet.ramp)
   bool stale_reported = false;
   Pose hold_pose;
+  // The reference of the last cycle with a fresh setpoint, and the cycle it was for: while the
+  // setpoint is stale, control comes to rest from it (stale_setpoint.hpp).
+  struct Reference {
+    Pose pose;
+    Twist twist = Twist::Zero();
+    std::uint64_t cycle = 0;
+  };
+  std::optional<Reference> last_reference;
   CalibrationTorqueMode calibration;
   Vec3 calibration_setpoint = Vec3::Zero();  // [m] setpoint position when torque mode began
   ControlInput input;
@@ -297,6 +307,7 @@ void ControlService::Impl::start_from(const cdpr_DriveState& s) {
   cycle.reset(input);
   started = true;
   stale_reported = false;
+  last_reference.reset();  // a restart holds the measured pose, not a setpoint from before it
   const Vec3 p = hold_pose.position;
   spdlog::info("control: started at cycle {}, holding ({:.4f}, {:.4f}, {:.4f}) m", s.cycle, p.x(), p.y(), p.z());
 }
@@ -361,7 +372,23 @@ void ControlService::Impl::on_state(const cdpr_DriveState& s) {
       input.setpoint_twist += dt * a;
     }
     hold_pose = input.setpoint_pose;
+    last_reference = Reference{input.setpoint_pose, input.setpoint_twist, s.cycle};
     stale_reported = false;
+  } else if (last_reference && s.cycle >= last_reference->cycle) {
+    // Stale: to rest from the last reference along its twist, at the stop deceleration.
+    const double elapsed = static_cast<double>(s.cycle - last_reference->cycle) * period_s;
+    const StaleSetpointReference stop =
+        stop_from(last_reference->pose, last_reference->twist, elapsed, cell.stop.deceleration_limit);
+    if (!stale_reported) {
+      spdlog::warn("control: PlatformSetpoint stale (last for cycle {}, now {}): coming to rest from the last "
+                   "reference ({:.3f} m/s) at {:.1f} m/s^2 and holding",
+                   setpoint.cycle, s.cycle, last_reference->twist.head<3>().norm(), cell.stop.deceleration_limit);
+      stale_reported = true;
+    }
+    input.setpoint_pose = stop.pose;
+    input.setpoint_twist = stop.twist;
+    input.setpoint_acceleration = stop.acceleration;
+    hold_pose = stop.pose;
   } else {
     if (have_setpoint && !stale_reported) {
       spdlog::warn("control: PlatformSetpoint stale (last for cycle {}, now {}): holding the last setpoint pose",
