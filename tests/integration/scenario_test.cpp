@@ -144,13 +144,13 @@ TEST(Scenarios, JointErrorsOfThePdFamilyFollowTheSeed) {
 // run to run and is only reported: while carrying a plate the loaded platform keeps oscillating
 // slightly, the estimate is valid only in short windows between "platform acceleration too high"
 // (M1: 479-495 kg in one run) and a record is then flagged unsettled, as designed. Measured:
-// M1 107.0-121.4 kg (122), M2 230.9-257.8 kg (249).
-// DISABLED: one run in four ends in a safety stop right after M2 is released on its stand (at
-// rest, during the dwell): the feedforward still carries the plate's mass until the estimate
-// follows, the platform springs up and cable 3 drops from 107 N to 24 N within 20 ms, below the
-// slack alarm: taken for a cable failure. Needs the release known to the estimation and control
-// (IoState magnet edges) or a contact/release-aware failure detector.
-TEST(Scenarios, DISABLED_PickAndPlaceOfM1AndM2WithPc3TracksTheMassChanges) {
+// M1 109.5-123.8 kg (122), M2 229.4-254.4 kg (249) over nine runs.
+// The release: with the feedforward still carrying the plate's mass until the estimate followed,
+// one run in four ended in a safety stop right after M2 was set down (the platform sprang up,
+// cable 3 from 107 N to 24 N within 20 ms: a cable failure). cdpr-control now feeds forward the bare
+// platform from the IoState edge of the magnets letting go until an estimate taken 1 s later is
+// valid: nine runs of nine complete, cable 3 at least 40.7 N after the release.
+TEST(Scenarios, PickAndPlaceOfM1AndM2WithPc3TracksTheMassChanges) {
   TestEnvironment env("romp");
   TestSummary summary;
   CellRun run;

@@ -35,6 +35,9 @@ constexpr std::uint64_t kSetpointStaleCycles = 5;  // architecture.md: PlatformS
 static_assert(static_cast<int>(CalibrationRefusalCode::kMotionStarted) == cdpr_CALIBRATION_REFUSAL_MOTION_STARTED,
               "CalibrationRefusalCode mirrors idl CalibrationRefusal");
 constexpr std::uint64_t kStartTensionWaitCycles = 50;  // [cycles] ROMP: 100 ms for the first CableTension
+// After the magnets let a plate go, the feedforward carries the bare platform until an estimate
+// taken this long after the release is valid (the estimator's filter still holds the plate then).
+constexpr double kReleaseSettleSeconds = 1.0;  // [s]
 
 Architecture parse_architecture(const std::string& text) {
   if (text == "PC1") return Architecture::kPC1;
@@ -172,6 +175,8 @@ struct ControlService::Impl {
   bool started = false;
   std::uint64_t start_wait_cycles = 0;  // cycles waited for the first CableTension before a start
   bool jet_on = false;                  // IoState: the water jet is on
+  bool holding_plate = false;           // IoState: a magnet holds a plate
+  std::optional<std::uint64_t> released_cycle;  // drive cycle the magnets let a plate go (override active)
   WaterJetRamp jet_ramp;                // its reaction [N, N·m] (cell.water_jet.ramp)
   bool stale_reported = false;
   Pose hold_pose;
@@ -255,7 +260,21 @@ void ControlService::Impl::take_side_topics() {
   // The water jet's reaction is a known external wrench while the jet is on (ROWC), building up
   // and decaying as in the plant (water_jet_ramp.hpp; advanced once per cycle in on_state).
   cdpr_IoState io{};
-  if (io_reader.take_latest(io).count > 0) jet_on = io.water_jet_on && cell.water_jet.present;
+  if (io_reader.take_latest(io).count > 0) {
+    jet_on = io.water_jet_on && cell.water_jet.present;
+    bool holding = false;
+    for (std::size_t k = 0; k < std::min<std::size_t>(io.magnet_count, cdpr_MAX_MAGNETS); ++k) {
+      holding = holding || io.magnet_holding[k];
+    }
+    if (holding_plate && !holding) {
+      released_cycle = io.cycle;
+      spdlog::info("control: the magnets let the plate go at cycle {}: feedforward on the bare platform until the "
+                   "payload estimate settles",
+                   io.cycle);
+    }
+    if (holding) released_cycle.reset();
+    holding_plate = holding;
+  }
 }
 
 // With force sensors the start pose is the forward kinematics with the elastic correction: ROMP's
@@ -399,7 +418,16 @@ void ControlService::Impl::on_state(const cdpr_DriveState& s) {
     input.setpoint_twist.setZero();
     input.setpoint_acceleration.setZero();
   }
-  if (have_payload) {
+  if (released_cycle && have_payload && payload.valid &&
+      static_cast<double>(payload.cycle) >= static_cast<double>(*released_cycle) + kReleaseSettleSeconds * cell.control.rate) {
+    released_cycle.reset();  // the estimate has followed the release
+  }
+  if (released_cycle) {
+    // The plate is gone the moment the magnets let go; the estimate follows within about a second.
+    // Meanwhile the feedforward mass of the plate would lift the platform off its stand (ROMP, M2:
+    // cable 3 from 107 N to 24 N within 20 ms, below the slack alarm).
+    input.payload = PayloadState{cell.platform.mass, cell.platform.center_of_mass, true};
+  } else if (have_payload) {
     input.payload = PayloadState{payload.mass, Vec3(payload.center_of_mass[0], payload.center_of_mass[1],
                                                     payload.center_of_mass[2]),
                                  static_cast<bool>(payload.valid)};
