@@ -137,6 +137,13 @@ struct ControlService::Impl {
   [[nodiscard]] bool at_home(const cdpr_DriveState& s);
 
   ControlServiceOptions options;
+  // Dispatch: the listener runs cycles only between run()'s start and its end (cycle_mutex held
+  // for each cycle; `accepting` flips under it, so no cycle runs once run() returns). Declared
+  // before the readers: they outlive the DriveState listener, which may still be called until
+  // its reader is deleted.
+  std::mutex cycle_mutex;
+  bool accepting = false;
+  std::atomic<bool> cycled{false};  // a cycle has run (lifecycle ACTIVE)
   CellModel cell;
   ControlCycle cycle;
   ForwardKinematics fk;
@@ -154,11 +161,6 @@ struct ControlService::Impl {
   std::chrono::nanoseconds period;
   double period_s;  // [s]
 
-  // Dispatch: the listener runs cycles only between run()'s start and its end (cycle_mutex held
-  // for each cycle; `accepting` flips under it, so no cycle runs once run() returns).
-  std::mutex cycle_mutex;
-  bool accepting = false;
-  std::atomic<bool> cycled{false};  // a cycle has run (lifecycle ACTIVE)
 
   // Latest inputs.
   cdpr_DriveState state{};
