@@ -268,6 +268,9 @@ TEST(CellLoader, RowcLoadsWithTheSeedValues) {
 
   EXPECT_DOUBLE_EQ(cell.tension.min, 10.0);
   EXPECT_DOUBLE_EQ(cell.tension.max, 150.0);
+  EXPECT_DOUBLE_EQ(cell.tension.stop_reserve, 7.0);
+  EXPECT_DOUBLE_EQ(cell.tension.distribution_min(), 17.0);
+  EXPECT_DOUBLE_EQ(cell.tension.distribution_max(), 143.0);
   EXPECT_DOUBLE_EQ(cell.motion.linear_speed, 0.9);
   EXPECT_DOUBLE_EQ(cell.cleaning_motion.linear_speed, 0.1);
   EXPECT_DOUBLE_EQ(cell.cleaning_motion.linear_acceleration, 0.2);
@@ -576,6 +579,21 @@ TEST(CellLoaderRejects, MinTensionNotBelowMax) {
 TEST(CellLoaderRejects, MaxTensionNotBelowTrip) {
   expect_romp_rejected(edit(romp_text(), "trip_n: 5000", "trip_n: 2000"),
                        {"romp.textproto: tension.max_n = 2667 is not below tension.trip_n = 2000"});
+}
+
+TEST(CellLoader, TheStopReserveIsOptional) {
+  const CellModel romp = load_cell(cell_file("romp"));
+  EXPECT_DOUBLE_EQ(romp.tension.stop_reserve, 0.0);
+  EXPECT_DOUBLE_EQ(romp.tension.distribution_min(), romp.tension.min);
+  EXPECT_DOUBLE_EQ(romp.tension.distribution_max(), romp.tension.max);
+}
+
+TEST(CellLoaderRejects, AStopReserveThatLeavesNoTensionRange) {
+  expect_rowc_rejected(edit(rowc_text(), "stop_reserve_n: 7 ", "stop_reserve_n: 70 "),
+                       {"rowc.textproto: tension.stop_reserve_n = 70 leaves no tension range: expected "
+                        "stop_reserve_n < (max_n - min_n) / 2 = 70"});
+  expect_rowc_rejected(edit(rowc_text(), "stop_reserve_n: 7 ", "stop_reserve_n: -1 "),
+                       {"rowc.textproto: tension.stop_reserve_n = -1"});
 }
 
 TEST(CellLoaderRejects, SlackAlarmAboveMinimum) {

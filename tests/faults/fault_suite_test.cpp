@@ -77,10 +77,12 @@ TEST_P(ServiceLoss, StopsSafelyAndRecovers) {
   EXPECT_LT(reaction.travel, 0.15) << "[m] travel after the fault; causes: " << causes;
   // No slack on either cell: ROWC's drives keep their torque until the brakes hold
   // (stops.torque_until_braked; torque off at once let its lower cables go slack within the 30 ms
-  // brake delay). ROWC's tensions stay below t_max; killing cdpr-control dips the lowest to about
-  // 7 N (t_min 10 N, slack alarm 5 N) while the drives hold the last command for 5 cycles.
+  // brake delay). ROWC's tensions stay inside [t_min, t_max]: killing cdpr-control dips the lowest
+  // to 11.4-11.6 N (five runs; about 7 N before the distribution kept tension.stop_reserve_n) while
+  // the drives hold the last command for 5 cycles.
   EXPECT_FALSE(reaction.slack) << "slack cable; causes: " << causes;
   if (std::string(c.cell) == "rowc") {
+    EXPECT_GE(reaction.tension_min, test::cell("rowc").tension.min) << "[N] below t_min; causes: " << causes;
     EXPECT_LE(reaction.tension_max, test::cell("rowc").tension.max) << "[N] above t_max; causes: " << causes;
   }
   for (const std::string& down : reaction.services_down) {
@@ -153,11 +155,13 @@ INSTANTIATE_TEST_SUITE_P(Rowc, ServiceLoss,
 
 // Overwhelming lateral force on ROWC (cells.md, seed §5.4): along -y during the test line, growing
 // at 50 N/s (to at most 130 N) until the tension distribution becomes infeasible within
-// [10, 150] N (about 91 N) and the cell stops (the seed's experiment: the force grows until the
-// robot stops); then the force either stays at its level or ends with the stop. TC2 saturates its
-// controller wrench at the edge of the feasible set, the infeasibility is an STO (ROWC cell file),
-// and the drives keep their torque until the brakes hold (stops.torque_until_braked); braked, the
-// cables carry a push that stays, but not at rest: see the bounds below. Not held by any stop
+// [10 + 7, 150 - 7] N (tension.stop_reserve_n; about 85 N) and the cell stops (the seed's
+// experiment: the force grows until the robot stops); then the force either stays at its level or
+// ends with the stop. TC2 saturates its controller wrench at the edge of the feasible set, the
+// infeasibility is an STO (ROWC cell file), and the drives keep their torque until the brakes hold
+// (stops.torque_until_braked); the reserve is what the tensions take meanwhile (without it, with
+// the stop at the edge of [10, 150] N at 91 N: 6.0 N held, 7.4 N ended). Braked, the cables carry
+// a push that stays, but not at rest: see the bounds below. Not held by any stop
 // (measured, for the record): the push growing on to 130 N, 1.4 times the capacity, throws the
 // braked platform (0.85 m); with an SS1 stop instead of the STO the drives at their bounds are
 // pushed away already at 100 N (0.86 m, 0.7 m/s).
@@ -250,10 +254,11 @@ TEST(Faults, OverwhelmingSideForceOnRowcStopsWithinBounds) {
   record(summary, f, "push held");
   const CellModel& cell = test::cell("rowc");
   EXPECT_GT(f.force, 80.0) << "[N] stopped before the distribution's limit";
-  EXPECT_GT(f.braking_min, 0.0) << "[N] a cable went slack before the brakes held";
-  EXPECT_LT(f.braking_max, cell.tension.max * 1.1) << "[N] until the brakes hold";
+  // Measured 12.8 .. 141.9 N.
+  EXPECT_GE(f.braking_min, cell.tension.min) << "[N] until the brakes hold; causes: " << f.causes;
+  EXPECT_LE(f.braking_max, cell.tension.max) << "[N] until the brakes hold; causes: " << f.causes;
   // Braked, the platform rocks on its cables (one of them slack at times, little damping in the
-  // simulated cables): measured 24 mm, peak 253 N, 0.08 m/s after 4 s. A push beyond what any
+  // simulated cables): measured 20 mm, peak 232 N, 0.05 m/s after 4 s. A push beyond what any
   // tensions in [10, 150] N balance cannot be carried by locked cables within those bounds either.
   // Bounds that a thrown platform (0.85 m, 1.4 kN, 0.7 m/s) fails by far.
   EXPECT_LT(f.excursion, 0.05) << "[m] from the STO pose; causes: " << f.causes;
@@ -263,9 +268,9 @@ TEST(Faults, OverwhelmingSideForceOnRowcStopsWithinBounds) {
 
 // The same push, ended with the stop: the braked cell ends at rest within [10, 150] N. The release
 // at the STO, while the drives still hold the torques that balanced the push (brake delay), throws
-// the platform back on its cables (measured: 7.4 N at least until the brakes hold, no slack); braked,
-// it rocks on its cables for seconds (0.033 m/s 4 s after the stop, 0.024 m/s 8 s after) with every
-// tension inside the bounds (43.8 .. 103.1 N over the last 0.5 s).
+// the platform back on its cables (measured: 15.6 .. 134.5 N until the brakes hold); braked, it
+// rocks on its cables for seconds (0.016 m/s 8 s after the stop) with every tension inside the
+// bounds (46.0 .. 101.4 N over the last 0.5 s).
 TEST(Faults, OverwhelmingSideForceOnRowcEndedByTheStopEndsWithinBounds) {
   TestSummary summary;
   const SidePushFigures f = side_push_on_rowc(true, 14, "push-force-ended-rowc", 8.0);
@@ -273,8 +278,8 @@ TEST(Faults, OverwhelmingSideForceOnRowcEndedByTheStopEndsWithinBounds) {
   record(summary, f, "push ended by the stop");
   const CellModel& cell = test::cell("rowc");
   EXPECT_GT(f.force, 80.0) << "[N] stopped before the distribution's limit";
-  EXPECT_GT(f.braking_min, 0.0) << "[N] a cable went slack before the brakes held";
-  EXPECT_LT(f.braking_max, cell.tension.max * 1.1) << "[N] until the brakes hold";
+  EXPECT_GE(f.braking_min, cell.tension.min) << "[N] until the brakes hold; causes: " << f.causes;
+  EXPECT_LE(f.braking_max, cell.tension.max) << "[N] until the brakes hold; causes: " << f.causes;
   EXPECT_GE(f.end_min, cell.tension.min) << "[N] the braked cell at the end; causes: " << f.causes;
   EXPECT_LE(f.end_max, cell.tension.max) << "[N] the braked cell at the end; causes: " << f.causes;
   EXPECT_LT(f.end_speed, 0.05) << "[m/s] rocking, not thrown";

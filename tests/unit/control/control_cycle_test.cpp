@@ -17,6 +17,7 @@
 
 #include "cdpr/model/cable_elasticity.hpp"
 #include "cdpr/model/winch_kinematics.hpp"
+#include "cdpr/tda/tension_distributor.hpp"
 #include "cdpr/test/test_cells.hpp"
 
 // Counts every malloc of the process while armed: the Eigen guard above only sees code inlined
@@ -338,8 +339,8 @@ TEST(ControlCycle, Tc2SaturatesTheControllerWrenchWhereTheDistributionEnds) {
     const ControlStatus st = cycle.update(in, out);
     ASSERT_TRUE(st == ControlStatus::kOk || st == ControlStatus::kTdaInfeasible) << k << ": " << to_string(st);
     const bool feasible = st == ControlStatus::kOk;
-    ASSERT_GE(out.t_desired.minCoeff(), cell.tension.min - 1e-6) << k;
-    ASSERT_LE(out.t_desired.maxCoeff(), cell.tension.max + 1e-6) << k;
+    ASSERT_GE(out.t_desired.minCoeff(), cell.tension.distribution_min() - 1e-6) << k;
+    ASSERT_LE(out.t_desired.maxCoeff(), cell.tension.distribution_max() + 1e-6) << k;
     ASSERT_TRUE(out.tau.allFinite()) << k;
     ASSERT_EQ(compute_cable_geometry(cell, cycle.kinematic_model(), in.setpoint_pose, g), GeometryStatus::kOk);
     EXPECT_LE((g.W * out.t_desired - out.wrench_total).norm(), 1e-6) << k << ": the applied wrench is distributed";
@@ -365,6 +366,58 @@ TEST(ControlCycle, Tc2SaturatesTheControllerWrenchWhereTheDistributionEnds) {
               infeasible, edge_step, worst_step);
   EXPECT_GT(infeasible, 100) << "the sweep must reach beyond the feasible set";
   EXPECT_LT(edge_step, 5.0) << "[N]";
+}
+
+// The first cycle of the sweep above (setpoint drawn along -y from home, 0.02 mm a cycle) whose
+// distribution is infeasible, and the wrench [N] applied there; -1 when none within 80 mm.
+std::pair<int, Wrench> first_infeasible_cycle(const CellModel& cell) {
+  ControlCycle cycle(cell);
+  CableGeometry g;
+  g.reset(cell);
+  ControlInput in;
+  in.setpoint_pose = cell.home;
+  EXPECT_EQ(compute_cable_geometry(cell, cycle.kinematic_model(), cell.home, g), GeometryStatus::kOk);
+  in.q = motor_angles_from_lengths(cell, g.length, cycle.home_lengths());
+  cycle.reset(in);
+  ControlOutput out;
+  for (int k = 0; k <= 4000; ++k) {
+    in.cycle = static_cast<std::uint64_t>(k);
+    in.setpoint_pose.position = cell.home.position + Vec3(0.0, -2e-5 * k, 0.0);
+    if (cycle.update(in, out) == ControlStatus::kTdaInfeasible) return {k, out.wrench_total};
+  }
+  return {-1, Wrench::Zero()};
+}
+
+// tension.stop_reserve_n: the distribution works within [min + r, max - r], so it is declared
+// infeasible (a stop on ROWC) while a distribution within [min, max] still exists, and the tensions
+// held at the stop keep the reserve for what happens until the brakes hold.
+TEST(ControlCycle, Tc2DeclaresTheDistributionInfeasibleWithTheStopReserveStillAvailable) {
+  const CellModel& rowc = test::cell("rowc");
+  ASSERT_GT(rowc.tension.stop_reserve, 0.0);
+  CellModel no_reserve = rowc;
+  no_reserve.tension.stop_reserve = 0.0;
+  const auto [with_k, with_wrench] = first_infeasible_cycle(rowc);
+  const auto [without_k, without_wrench] = first_infeasible_cycle(no_reserve);
+  ASSERT_GT(with_k, 0);
+  ASSERT_GT(without_k, 0);
+  std::printf("[control] rowc TC2 sweep: infeasible from %.2f mm with the %.0f N reserve (|f_y| %.1f N), from "
+              "%.2f mm without (|f_y| %.1f N)\n",
+              0.02 * with_k, rowc.tension.stop_reserve, std::abs(with_wrench(1)), 0.02 * without_k,
+              std::abs(without_wrench(1)));
+  EXPECT_LT(with_k, without_k) << "the reserve must end the distribution earlier";
+  // Where the reserve ends it, the full range [min, max] still distributes the applied wrench.
+  CableGeometry g;
+  g.reset(rowc);
+  Pose at = rowc.home;
+  at.position += Vec3(0.0, -2e-5 * with_k, 0.0);
+  ASSERT_EQ(compute_cable_geometry(rowc, rowc.kinematic_model, at, g), GeometryStatus::kOk);
+  TdaInput tin = make_tda_input(rowc, g, with_wrench);
+  EXPECT_DOUBLE_EQ(tin.t_min(0), rowc.tension.min + rowc.tension.stop_reserve);
+  tin.t_min.setConstant(rowc.tension.min);
+  tin.t_max.setConstant(rowc.tension.max);
+  TensionDistributor tda;
+  TdaResult tout;
+  EXPECT_EQ(tda.solve(tin, tout), TdaStatus::kOk) << "no distribution within [min, max] where the reserve ends";
 }
 
 TEST(ControlCycle, SmlResetIsBumpless) {

@@ -64,8 +64,8 @@ TEST(GcodeBadPrograms, EachIsRejectedWithItsExactError) {
        "out_of_workspace.ngc:2:4: X2500: target x = 2.5 m is outside the workspace [-1, 1] m"},
       {"through_infeasible_region.ngc", "romp", ""},
       {"tension_infeasible.ngc", "rowc",
-       "tension_infeasible.ngc:5:1: G1: pose (1.5000, 0.3500, 1.2892) m at t = 38.454 s is outside the "
-       "feasible workspace: no feasible tension distribution in [10, 150] N for 14 kg (cables 3 5 6)"},
+       "tension_infeasible.ngc:5:1: G1: pose (1.5000, 0.3500, 1.0585) m at t = 33.840 s is outside the "
+       "feasible workspace: no feasible tension distribution in [17, 143] N for 14 kg (cables 3 5 6)"},
       {"absurd_feed.ngc", "romp",
        "absurd_feed.ngc:2:9: F600000: feed 10 m/s exceeds the cell's speed limit 1 m/s"},
       {"binary_garbage.ngc", "romp",

@@ -78,8 +78,8 @@ ControlCycle::ControlCycle(const CellModel& cell, const ControlCycleOptions& opt
     torque_limit_(i) = d.torque_limit;
     inertia_q_(i) = d.inertia;
   }
-  t_min_.setConstant(cell_.tension.min);
-  t_max_.setConstant(cell_.tension.max);
+  t_min_.setConstant(cell_.tension.distribution_min());
+  t_max_.setConstant(cell_.tension.distribution_max());
   t_min_margin_ = t_min_;
   t_max_margin_ = t_max_;
   if (options.tda_friction_margin) {
@@ -91,9 +91,10 @@ ControlCycle::ControlCycle(const CellModel& cell, const ControlCycleOptions& opt
       }
     }
   }
-  if (uses_tda(c.architecture) && !(cell_.tension.max > cell_.tension.min)) {
-    throw std::invalid_argument("control cycle: cell " + cell_.name + ": tension.max = " +
-                                std::to_string(cell_.tension.max) + " N, expected > tension.min");
+  if (uses_tda(c.architecture) && !(cell_.tension.distribution_max() > cell_.tension.distribution_min())) {
+    throw std::invalid_argument("control cycle: cell " + cell_.name + ": tension.max - stop_reserve = " +
+                                std::to_string(cell_.tension.distribution_max()) +
+                                " N, expected > tension.min + stop_reserve");
   }
   if (c.architecture == Architecture::kTC1 && !(c.tension_loop_gain >= 0.0)) {
     throw std::invalid_argument("control cycle: control.tension_loop_gain = " +

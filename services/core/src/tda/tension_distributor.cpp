@@ -116,8 +116,8 @@ TdaInput make_tda_input(const CellModel& cell, const CableGeometry& geometry, co
   TdaInput in;
   in.W = geometry.W;
   in.wrench = wrench;
-  in.t_min.setConstant(cell.tension.min);
-  in.t_max.setConstant(cell.tension.max);
+  in.t_min.setConstant(cell.tension.distribution_min());
+  in.t_max.setConstant(cell.tension.distribution_max());
   in.settings = cell.control.tda;
   in.cell = &cell;
   in.geometry = &geometry;

@@ -64,7 +64,7 @@ std::vector<GcodeError> check_planned_trajectory(const Trajectory& trajectory,
                     " s is outside the feasible workspace: " + to_string(failure->check.status);
   if (failure->check.status == PoseCheckStatus::kInfeasibleTension) {
     const double mass = (options.payload ? options.payload->mass : cell.platform.mass) + failure->carried_mass;
-    msg += " in [" + fmt(cell.tension.min) + ", " + fmt(cell.tension.max) + "] N for " +
+    msg += " in [" + fmt(cell.tension.distribution_min()) + ", " + fmt(cell.tension.distribution_max()) + "] N for " +
            fmt(mass) + " kg" + (s.io.jet ? " with the water jet on" : "");
     if (failure->check.blocking_cables) msg += " (cables " + cable_list(failure->check.blocking_cables) + ")";
   }

@@ -53,8 +53,8 @@ MassProperties payload_with_mass(const CellModel& cell, double mass) {
 
 TensionWorkspaceChecker::TensionWorkspaceChecker(const CellModel& cell, const Options& options)
     : cell_(&cell), options_(options), payload_(options.payload.value_or(cell.platform)) {
-  t_min_.setConstant(cell.tension.min);
-  t_max_.setConstant(cell.tension.max);
+  t_min_.setConstant(cell.tension.distribution_min());
+  t_max_.setConstant(cell.tension.distribution_max());
   geometry_.reset(cell);
 }
 

@@ -376,6 +376,9 @@ class CellBuilder {
       t.slack_alarm = check_.number("slack_alarm_n", m.has_slack_alarm_n(), m.slack_alarm_n(),
                                     Range::non_negative());
       t.trip = check_.number("trip_n", m.has_trip_n(), m.trip_n(), Range::positive());
+      t.stop_reserve = check_.optional_number("stop_reserve_n", m.has_stop_reserve_n(), m.stop_reserve_n(),
+                                              Range::non_negative())
+                           .value_or(0.0);
       if (clean_since(before)) {
         if (t.slack_alarm > t.min) {
           check_.fail("slack_alarm_n", " = " + format_number(t.slack_alarm) +
@@ -389,6 +392,11 @@ class CellBuilder {
         if (!(t.max < t.trip)) {
           check_.fail("max_n", " = " + format_number(t.max) + " is not below tension.trip_n = " +
                                    format_number(t.trip) + ", expected max_n < trip_n");
+        }
+        if (t.min < t.max && !(2.0 * t.stop_reserve < t.max - t.min)) {
+          check_.fail("stop_reserve_n", " = " + format_number(t.stop_reserve) +
+                                            " leaves no tension range: expected stop_reserve_n < (max_n - min_n) / 2 = " +
+                                            format_number(0.5 * (t.max - t.min)));
         }
       }
     }

@@ -73,6 +73,14 @@ struct TensionLimits {
   double max = 0.0;          // [N] planning maximum (t_max)
   double slack_alarm = 0.0;  // [N] below: slack-cable safety cause
   double trip = 0.0;         // [N] above: over-tension safety cause
+  // [N] kept at each bound for a stop: the tension distribution (TC1, TC2) and the planner's
+  // workspace check work within [min + stop_reserve, max - stop_reserve] and a distribution
+  // infeasible there stops the cell while the tensions are still inside [min, max], so that what
+  // the tensions do until the brakes hold stays inside the bounds.
+  double stop_reserve = 0.0;
+
+  double distribution_min() const { return min + stop_reserve; }  // [N]
+  double distribution_max() const { return max - stop_reserve; }  // [N]
 };
 
 struct MotionLimits {
