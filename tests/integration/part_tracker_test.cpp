@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
@@ -30,6 +31,14 @@ std::optional<PartRecord> step(PartTracker& tracker, std::uint64_t cycle, std::o
                         [&] { return pose; });
 }
 
+// The platform `t` [s] after a pick at `pick`: at rest for 0.5 s (the magnets settle), then lifting
+// at 50 mm/s (off the stand, PartTracker::Options::lift_off = 10 mm, at 0.7 s).
+Pose during_lift(const Pose& pick, double t, double start = 0.5) {
+  Pose p = pick;
+  p.position.z() += std::min(0.2, 0.05 * std::max(0.0, t - start));
+  return p;
+}
+
 // The estimate after a pick of a 122 kg plate on a 366 kg platform: invalid during the lift
 // (0.5-1.2 s: too fast), then the filtered tensions' transient, 90 kg too high, decaying with 0.25 s.
 std::optional<double> lifted_estimate(double t) {
@@ -49,7 +58,7 @@ TEST(PartTracker, MassOfThePickIsTakenFromSettledEstimates) {
   std::optional<PartRecord> record;
   for (; cycle < pick + 10 * 500 && !record; ++cycle) {
     const double t = static_cast<double>(cycle - pick) / kRate;
-    record = step(tracker, cycle, lifted_estimate(t), true, pose);
+    record = step(tracker, cycle, lifted_estimate(t), true, during_lift(pose, t));
   }
   ASSERT_TRUE(record) << "no pick record within 10 s";
   EXPECT_EQ(record->kind, PartEventKind::kPicked);
@@ -75,7 +84,8 @@ TEST(PartTracker, UnsettledEstimatesArePublishedAtTheTimeoutAndFlagged) {
   const auto horizon = static_cast<std::uint64_t>((PartTracker::Options{}.timeout + 2.0) * kRate);
   for (; cycle < pick + horizon && !record; ++cycle) {
     const double t = static_cast<double>(cycle - pick) / kRate;
-    record = step(tracker, cycle, 488.0 + 30.0 * std::sin(2.0 * std::numbers::pi * 1.5 * t), true, pose);  // swinging
+    record = step(tracker, cycle, 488.0 + 30.0 * std::sin(2.0 * std::numbers::pi * 1.5 * t), true,
+                  during_lift(pose, t));  // swinging
   }
   ASSERT_TRUE(record);
   EXPECT_FALSE(record->mass_settled);
@@ -99,7 +109,7 @@ TEST(PartTracker, APlaceAfterAnUnsettledPickCarriesTheEstimateThatSettledLater) 
     const double mass = cycle == pick ? 366.0
                         : cycle < swing_end ? 488.0 + 30.0 * std::sin(2.0 * std::numbers::pi * 1.5 * t)
                                             : 488.0;
-    if (auto r = step(tracker, cycle, mass, true, pose)) picked = r;
+    if (auto r = step(tracker, cycle, mass, true, during_lift(pose, t))) picked = r;
   }
   ASSERT_TRUE(picked);
   EXPECT_FALSE(picked->mass_settled);
@@ -109,6 +119,30 @@ TEST(PartTracker, APlaceAfterAnUnsettledPickCarriesTheEstimateThatSettledLater) 
   EXPECT_EQ(placed->kind, PartEventKind::kPlaced);
   EXPECT_TRUE(placed->mass_settled);
   EXPECT_NEAR(placed->mass, 122.0, 1e-9);
+}
+
+// Picked on its stand, the plate stays there until the platform lifts: meanwhile the estimate
+// reads the empty platform, steady (a settled run of 2.5 s). It is not taken for the plate's
+// mass; the estimate after the lift-off is.
+TEST(PartTracker, TheEstimateCountsFromTheLiftOffNotFromTheMagnetsSwitch) {
+  const CellModel& cell = test::cell("romp");
+  PartTracker tracker(cell, kRate);
+  const Pose pose = at_first_plate(cell);
+  std::uint64_t cycle = 1;
+  for (; cycle < 500; ++cycle) ASSERT_FALSE(step(tracker, cycle, 366.0, false, pose));
+  const std::uint64_t pick = cycle;
+  std::optional<PartRecord> record;
+  for (; cycle < pick + 10 * 500 && !record; ++cycle) {
+    const double t = static_cast<double>(cycle - pick) / kRate;
+    // On the stand for 3 s (the platform still), then lifted: the cables take the plate up.
+    const double mass = t < 3.2 ? 366.4 : 488.0;
+    record = step(tracker, cycle, mass, true, during_lift(pose, t, 3.0));
+  }
+  ASSERT_TRUE(record) << "no pick record within 10 s";
+  EXPECT_TRUE(record->mass_settled);
+  EXPECT_NEAR(record->mass, 488.0 - 366.4, 1e-9);  // from the estimate at the pick cycle
+  const double published = static_cast<double>(cycle - 1 - pick) / kRate;  // [s] after the pick
+  EXPECT_GT(published, 3.2 + 0.5);  // lift-off at 3.2 s + settle
 }
 
 TEST(PartTracker, PlaceAfterThePickEndsThePartAndRestartsTheReference) {

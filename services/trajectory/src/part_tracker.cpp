@@ -27,7 +27,7 @@ void PartTracker::on_payload(const PayloadSample& sample) {
   }
   if (!current_ || settled_) return;
   const auto settle = static_cast<std::uint64_t>(std::llround(options_.settle * rate_));
-  if (sample.cycle < current_->cycle + settle) return;
+  if (!lifted_cycle_ || sample.cycle < *lifted_cycle_ + settle) return;
   // A run of valid estimates within the band; a gap (invalid estimates between) restarts it.
   const double band = std::max(options_.min_stable_band, options_.stable_band * std::abs(sample.mass));
   const bool contiguous = previous && sample.cycle <= previous->cycle + kMaxGapCycles;
@@ -60,6 +60,7 @@ void PartTracker::start_pick(std::uint64_t cycle, std::int64_t stamp_ns, const P
     }
   }
   current_ = std::move(r);
+  lifted_cycle_.reset();
   pick_published_ = false;
   run_start_.reset();
   settled_ = false;

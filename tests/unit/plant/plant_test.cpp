@@ -562,8 +562,20 @@ Rig rig_over_plate(int plate, double gap, const MassProperties& payload = {}) {
   return make_rig(cell, at(p.position.x(), p.position.y(), p.position.z() + face + gap), payload);
 }
 
+// Vertical cable force [N] (F_b z of W t) of the true tensions at the true pose.
+double cable_lift(const CellModel& cell, const Plant& plant, const PlantOutput& out) {
+  CableGeometry g;
+  g.reset(cell);
+  EXPECT_EQ(compute_cable_geometry(cell, plant.physics_model(), out.truth.pose, g), GeometryStatus::kOk);
+  return (g.W * out.truth.tension)(2);
+}
+
+// A plate picked on its stand stays on it until the platform lifts (the stand, not the cables,
+// carries it: equilibrium of the braked platform), moves rigidly with the platform once lifted,
+// and is released where it is.
 TEST(Plant, PickingAndDroppingAPlateChangesThePayload) {
   const CellModel& cell = plant_cell("romp");
+  const double g = -CellModel::gravity().z();  // [m/s^2]
   Rig rig = rig_over_plate(0, 0.002);
   PlantOutput out = run(*rig.plant, braked(), 1);
   EXPECT_EQ(out.truth.attached_plate, -1);
@@ -573,20 +585,32 @@ TEST(Plant, PickingAndDroppingAPlateChangesThePayload) {
   out = run(*rig.plant, in, 1);
   EXPECT_EQ(out.truth.plate_event, PlateEvent::kPicked);
   EXPECT_EQ(out.truth.event_plate, 0);
-  out = run(*rig.plant, in, 4 * 500);
+  out = run(*rig.plant, in, 2 * 500);
   EXPECT_EQ(out.truth.attached_plate, 0);
   EXPECT_DOUBLE_EQ(out.truth.body.mass, 488.0);
   EXPECT_DOUBLE_EQ(out.truth.payload_mass, 122.0);
-  const double z_loaded = out.truth.pose.position.z();
-  EXPECT_LT(z_loaded, rig.eq.pose.position.z() - 0.003);  // 122 kg more: the platform sinks
-  // The carried plate moves with the platform.
+  // Braked on its stand: the platform stays (no 122 kg of sink) and the cables still carry the
+  // empty platform only; the stand carries the plate.
+  EXPECT_NEAR(out.truth.pose.position.z(), rig.eq.pose.position.z(), 5e-4);
+  EXPECT_NEAR(cable_lift(cell, *rig.plant, out), 366.0 * g, 0.01 * 366.0 * g) << "[N]";
+  const double z_pick = out.truth.pose.position.z();
+
+  // Lifted (the holding torques of the empty platform, 40 % more): the cables take the plate's
+  // weight, the platform rises off the stand (to where the commanded tensions balance) and the
+  // plate comes with it.
+  PlantInput lift = rig.hold;
+  lift.io = in.io;
+  lift.torque *= 1.4;
+  out = run(*rig.plant, lift, 750);  // 1.5 s
+  const double z_lifted = out.truth.pose.position.z();
+  EXPECT_GT(z_lifted, z_pick + 0.001) << "[m] the platform lifts the plate off its stand";
+  EXPECT_NEAR(cable_lift(cell, *rig.plant, out), 488.0 * g, 0.03 * 488.0 * g) << "[N] the cables carry the plate";
   const PlateState& carried = rig.plant->plates()[0];
   EXPECT_TRUE(carried.carried);
-  EXPECT_NEAR(carried.pose.position.z(), cell.plates[0].position.z() - (rig.eq.pose.position.z() - z_loaded),
-              2e-4);
+  EXPECT_NEAR(carried.pose.position.z() - cell.plates[0].position.z(), z_lifted - z_pick, 2e-4);
 
-  in.io.magnets = {};
-  out = run(*rig.plant, in, 1);
+  lift.io.magnets = {};
+  out = run(*rig.plant, lift, 1);
   EXPECT_EQ(out.truth.plate_event, PlateEvent::kReleased);
   EXPECT_EQ(out.truth.attached_plate, -1);
   EXPECT_DOUBLE_EQ(out.truth.body.mass, 366.0);

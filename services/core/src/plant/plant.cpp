@@ -141,6 +141,7 @@ Plant::Plant(const CellModel& cell, const PlantOptions& options)
                                                             : 0.005;
   const double magnets = std::max(1, magnet_count_);
   const double omega = 0.1 / h_;  // [rad/s] contact frequency of the empty platform
+  contact_omega_ = omega;
   contact_k_ = options_.contact_stiffness > 0.0
                    ? options_.contact_stiffness
                    : cell_.platform.mass * omega * omega / magnets;
@@ -348,11 +349,47 @@ void Plant::compute_forces(const StateVector& y, const Mat3& rotation_n, double 
       }
     }
   }
+  f.stand = false;
+  if (options_.plate_contact && attached_plate_ >= 0) {
+    add_stand(pose, v, f);
+  }
   f.home_stop = false;
   if (options_.home_stops) {
     add_home_stop(pose, v, f);
   }
   compute_platform_dynamics(body_, pose, v, f.dynamics);
+}
+
+void Plant::add_stand(const Pose& pose, const Twist& v, Forces& f) const {
+  const auto j = static_cast<std::size_t>(attached_plate_);
+  const Plate& spec = cell_.plates[j];
+  const PlateState& plate = plates_[j];
+  // Four corner springs share the platform + plate at the contact frequency, damping ratio 0.7.
+  const double mass = body_.mass;
+  const double k = mass * contact_omega_ * contact_omega_ / 4.0;      // [N/m] per corner
+  const double c = 2.0 * 0.7 * mass * contact_omega_ / 4.0;           // [N·s/m] per corner
+  const Vec3 half = 0.5 * spec.size;
+  const Mat3 plate_rotation = pose.rotation * plate.relative.rotation;  // F_b
+  const Vec3 plate_origin = pose.rotation * plate.relative.position;    // from P, F_b
+  for (int corner = 0; corner < 4; ++corner) {
+    const Vec3 local((corner & 1) ? half.x() : -half.x(), (corner & 2) ? half.y() : -half.y(), 0.0);
+    const Vec3 r = plate_origin + plate_rotation * local;            // from P, F_b
+    const Vec3 at = pose.position + r - spec.position;               // from the stand's centre
+    const double depth = -at.z();                                    // [m] below the stand
+    if (std::abs(at.x()) > half.x() + kStandCapture || std::abs(at.y()) > half.y() + kStandCapture ||
+        depth <= 0.0 || depth > spec.size.z()) {
+      continue;
+    }
+    const double depth_rate = -(v(2) + v.tail<3>().cross(r).z());    // [m/s]
+    const double push = std::max(0.0, k * depth + c * depth_rate);   // [N] along +z
+    f.contact_energy += 0.5 * k * depth * depth;
+    if (push > 0.0) {
+      const Vec3 force(0.0, 0.0, push);
+      f.external.head<3>() += force;
+      f.external.tail<3>() += r.cross(force);
+      f.stand = true;
+    }
+  }
 }
 
 void Plant::add_home_stop(const Pose& pose, const Twist& v, Forces& f) const {

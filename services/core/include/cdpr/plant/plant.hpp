@@ -26,6 +26,14 @@
 //    it then moves rigidly with the platform, and is released where it is (its place pose is kept)
 //    when the capacity of its energised magnets falls short of its mass (magnets switched off) or
 //    on the plate-drop fault. At most one plate is carried. No free fall, no floor.
+//  - stands (Options::plate_contact): each plate's rest pose is its stand, a horizontal support
+//    under the plate's footprint at its rest height. While carried, a plate lowered onto its own
+//    stand is held up at the four corners of its face: unilateral spring-dampers on each corner's
+//    depth below the stand (up to the plate's thickness; corners within kStandCapture of the
+//    footprint), frictionless, so that a set-down hands the plate's weight over to the stand as
+//    the platform comes down, and a pick takes it over as the platform lifts, instead of all at
+//    once at the magnets' switch. Stiffness and damping as the plate contact's (contact frequency
+//    0.1 / h, damping ratio 0.7), for the platform with the plate.
 //  - contact (Options::plate_contact): each magnet face centre is a frictionless contact point
 //    with the top face of the resting plates: a unilateral spring-damper along the plate normal
 //    over the footprint, for penetrations up to contact_tolerance, so the platform rests on a plate
@@ -85,6 +93,7 @@ struct PlantOptions {
 };
 
 inline constexpr double kHomeStopCapture = 0.10;  // [m] horizontal reach of the home stops
+inline constexpr double kStandCapture = 0.05;     // [m] beyond a stand's footprint a plate corner still rests on it
 inline constexpr double kHomeStopDepth = 0.05;    // [m] deepest penetration that still counts
 
 // The state the plant starts from (reset()).
@@ -194,6 +203,7 @@ class Plant {
     Wrench push = Wrench::Zero();                  // [N, N·m]
     bool contact = false;
     bool home_stop = false;                        // resting on the home stops (N > 0)
+    bool stand = false;                            // the carried plate rests on its stand (N > 0)
     double contact_energy = 0.0;                   // [J]
     double elastic_energy = 0.0;                   // [J]
     PlatformDynamics dynamics;
@@ -204,6 +214,8 @@ class Plant {
   // energy() can use its own work buffers.
   void compute_forces(const StateVector& y, const Mat3& rotation_n, double t,
                       CableGeometry& geometry, Forces& forces) const;
+  // Adds the wrench and energy of the carried plate's stand at `pose`, `v` to `forces`.
+  void add_stand(const Pose& pose, const Twist& v, Forces& forces) const;
   // Adds the home stops' wrench and energy at `pose`, `v` to `forces` (Options::home_stops).
   void add_home_stop(const Pose& pose, const Twist& v, Forces& forces) const;
   // Derivative of `y` from the forces computed for it.
@@ -233,6 +245,7 @@ class Plant {
   double contact_k_ = 0.0;      // [N/m]
   double contact_c_ = 0.0;      // [N·s/m]
   double contact_depth_ = 0.0;  // [m] deepest penetration that still counts as contact
+  double contact_omega_ = 0.0;  // [rad/s] contact frequency (stands: per platform + plate)
   double stop_k_ = 0.0;         // [N/m] home stops
   double stop_c_ = 0.0;         // [N·s/m]
   int magnet_count_ = 0;

@@ -5,7 +5,9 @@
 // cell plate whose top-face centre is nearest (in x, y) to the platform at the pick; the mass and
 // centre of mass are those of the change of PayloadEstimate across the pick: from the last valid
 // estimate before the pick to the first settled one after it, i.e. once the valid estimates (from
-// `settle` after the pick on) have stayed within `stable_band` of each other for `stable_time`
+// `settle` after the lift-off on: the platform `lift_off` away from its pick pose, the plate off
+// its stand; before it the stand, not the cables, carries the plate and the estimate still reads
+// the empty platform) have stayed within `stable_band` of each other for `stable_time`
 // (the lift's inertial forces and the filter's transient gone: a snapshot during the lift read
 // 214 kg for a 122 kg plate), or the last one at the timeout (then flagged as not settled; the
 // place or drop record then carries the settled estimate if one came later).
@@ -47,7 +49,8 @@ struct PayloadSample {
 class PartTracker {
  public:
   struct Options {
-    double settle = 0.5;        // [s] after the pick before the estimate is used
+    double lift_off = 0.01;     // [m] from the pick pose: the plate is off its stand
+    double settle = 0.5;        // [s] after the lift-off before the estimate is used
     double stable_time = 0.3;   // [s] the valid estimates within stable_band for this long
     double stable_band = 0.01;  // [-] of the total mass (at least min_stable_band)
     double min_stable_band = 3.0;  // [kg] (force-sensor noise: the ROMP estimate's std is ~1 kg)
@@ -61,8 +64,8 @@ class PartTracker {
   // A valid PayloadEstimate (call whenever one arrives).
   void on_payload(const PayloadSample& sample);
   // Every cycle with the holding / commanded state (cheap when nothing changes). `pose` is
-  // evaluated only on an edge. Returns a record when an event completes (PICKED after the settle
-  // time, PLACED / DROPPED at the edge).
+  // evaluated on an edge and, after a pick, every cycle until the lift-off. Returns a record when
+  // an event completes (PICKED once settled or at the timeout, PLACED / DROPPED at the edge).
   template <class PoseFn>
   std::optional<PartRecord> update(std::uint64_t cycle, std::int64_t stamp_ns, bool holding,
                                    bool commanded_on, int program_line, PoseFn&& pose) {
@@ -73,6 +76,10 @@ class PartTracker {
       out = finish(cycle, stamp_ns, pose(), commanded_on, program_line);
     }
     holding_ = holding;
+    if (holding && current_ && !lifted_cycle_ &&
+        (pose().position - current_->pick_pose.position).norm() >= options_.lift_off) {
+      lifted_cycle_ = cycle;
+    }
     if (!out) out = poll_pick(cycle);
     return out;
   }
@@ -96,6 +103,7 @@ class PartTracker {
   bool settled_ = false;                 // the current pick's estimate has settled
   std::optional<PayloadSample> settled_sample_;  // the estimate that completed the stable run
   std::optional<PartRecord> current_;    // the part on the magnets
+  std::optional<std::uint64_t> lifted_cycle_;  // the current part's lift-off
   bool pick_published_ = true;
   std::uint64_t next_id_ = 1;
 };
