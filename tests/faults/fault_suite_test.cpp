@@ -163,8 +163,9 @@ INSTANTIATE_TEST_SUITE_P(Rowc, ServiceLoss,
 // the stop at the edge of [10, 150] N at 91 N: 6.0 N held, 7.4 N ended). Braked, the cables carry
 // a push that stays, but not at rest: see the bounds below. Not held by any stop
 // (measured, for the record): the push growing on to 130 N, 1.4 times the capacity, throws the
-// braked platform (0.85 m); with an SS1 stop instead of the STO the drives at their bounds are
-// pushed away already at 100 N (0.86 m, 0.7 m/s).
+// braked platform (0.85 m); with an SS1 stop instead of the STO (the distribution using the
+// reserve while stopping) the push grows on through the stop window, to 115 N at the STO, and the
+// platform is pushed away (0.56 m).
 
 // What the side-push cases measure from the STO on (true values, SimTruth).
 struct SidePushFigures {

@@ -365,6 +365,7 @@ void ControlService::Impl::on_state(const cdpr_DriveState& s) {
   if (calibration_cycle(s, safety_allows, t0)) return;
   if (!started) start_from(s);
   input.external_wrench = jet_ramp.update(jet_on, period_s);
+  input.stopping = have_safety && safety->state == cdpr_SAFETY_STOPPING;  // the stop reserve is the stop's
 
   input.cycle = s.cycle;
   input.q = Eigen::Map<const CableVector>(s.q);

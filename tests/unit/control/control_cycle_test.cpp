@@ -370,7 +370,7 @@ TEST(ControlCycle, Tc2SaturatesTheControllerWrenchWhereTheDistributionEnds) {
 
 // The first cycle of the sweep above (setpoint drawn along -y from home, 0.02 mm a cycle) whose
 // distribution is infeasible, and the wrench [N] applied there; -1 when none within 80 mm.
-std::pair<int, Wrench> first_infeasible_cycle(const CellModel& cell) {
+std::pair<int, Wrench> first_infeasible_cycle(const CellModel& cell, bool stopping = false) {
   ControlCycle cycle(cell);
   CableGeometry g;
   g.reset(cell);
@@ -380,6 +380,7 @@ std::pair<int, Wrench> first_infeasible_cycle(const CellModel& cell) {
   in.q = motor_angles_from_lengths(cell, g.length, cycle.home_lengths());
   cycle.reset(in);
   ControlOutput out;
+  in.stopping = stopping;
   for (int k = 0; k <= 4000; ++k) {
     in.cycle = static_cast<std::uint64_t>(k);
     in.setpoint_pose.position = cell.home.position + Vec3(0.0, -2e-5 * k, 0.0);
@@ -418,6 +419,20 @@ TEST(ControlCycle, Tc2DeclaresTheDistributionInfeasibleWithTheStopReserveStillAv
   TensionDistributor tda;
   TdaResult tout;
   EXPECT_EQ(tda.solve(tin, tout), TdaStatus::kOk) << "no distribution within [min, max] where the reserve ends";
+}
+
+// While a stop is under way (ControlInput::stopping: SafetyState STOPPING) the reserve is the
+// stop's: the same sweep distributes within [min, max] up to where the cell without a reserve ends.
+TEST(ControlCycle, Tc2DistributesWithinTheWholeRangeWhileStopping) {
+  const CellModel& rowc = test::cell("rowc");
+  CellModel no_reserve = rowc;
+  no_reserve.tension.stop_reserve = 0.0;
+  const auto [operating_k, operating_wrench] = first_infeasible_cycle(rowc);
+  const auto [stopping_k, stopping_wrench] = first_infeasible_cycle(rowc, true);
+  const auto [full_k, full_wrench] = first_infeasible_cycle(no_reserve);
+  ASSERT_GT(operating_k, 0);
+  EXPECT_GT(stopping_k, operating_k);
+  EXPECT_EQ(stopping_k, full_k);
 }
 
 TEST(ControlCycle, SmlResetIsBumpless) {

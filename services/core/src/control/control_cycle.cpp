@@ -78,19 +78,26 @@ ControlCycle::ControlCycle(const CellModel& cell, const ControlCycleOptions& opt
     torque_limit_(i) = d.torque_limit;
     inertia_q_(i) = d.inertia;
   }
-  t_min_.setConstant(cell_.tension.distribution_min());
-  t_max_.setConstant(cell_.tension.distribution_max());
-  t_min_margin_ = t_min_;
-  t_max_margin_ = t_max_;
-  if (options.tda_friction_margin) {
-    for (int i = 0; i < kCableCount; ++i) {
-      const double m = cell_.drives[static_cast<std::size_t>(i)].coulomb_friction / rho_(i);  // [N]
-      if (t_max_(i) - t_min_(i) > 2.0 * m) {
-        t_min_margin_(i) = t_min_(i) + m;
-        t_max_margin_(i) = t_max_(i) - m;
+  const auto bounds = [&](double lo, double hi) {
+    DistributionBounds b;
+    b.lo.setConstant(lo);
+    b.hi.setConstant(hi);
+    b.lo_margin = b.lo;
+    b.hi_margin = b.hi;
+    if (options.tda_friction_margin) {
+      for (int i = 0; i < kCableCount; ++i) {
+        const double m = cell_.drives[static_cast<std::size_t>(i)].coulomb_friction / rho_(i);  // [N]
+        if (b.hi(i) - b.lo(i) > 2.0 * m) {
+          b.lo_margin(i) = b.lo(i) + m;
+          b.hi_margin(i) = b.hi(i) - m;
+        }
       }
     }
-  }
+    return b;
+  };
+  operating_ = bounds(cell_.tension.distribution_min(), cell_.tension.distribution_max());
+  stopping_ = bounds(cell_.tension.min, cell_.tension.max);
+  use_bounds(operating_);
   if (uses_tda(c.architecture) && !(cell_.tension.distribution_max() > cell_.tension.distribution_min())) {
     throw std::invalid_argument("control cycle: cell " + cell_.name + ": tension.max - stop_reserve = " +
                                 std::to_string(cell_.tension.distribution_max()) +
@@ -161,9 +168,17 @@ void ControlCycle::select_body(const ControlInput& in, ControlOutput& out) {
   out.center_of_mass = out.mass_used == MassUsed::kNone ? Vec3::Zero() : body_.center_of_mass;
 }
 
+void ControlCycle::use_bounds(const DistributionBounds& b) {
+  t_min_ = b.lo;
+  t_max_ = b.hi;
+  t_min_margin_ = b.lo_margin;
+  t_max_margin_ = b.hi_margin;
+}
+
 ControlStatus ControlCycle::prepare(const ControlInput& in, ControlOutput& out) {
   const Architecture arch = cell_.control.architecture;
   ControlStatus status = ControlStatus::kOk;
+  use_bounds(in.stopping ? stopping_ : operating_);
   out.cycle = in.cycle;
   out.architecture = arch;
   out.controller = cell_.control.controller;

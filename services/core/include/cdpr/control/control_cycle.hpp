@@ -132,6 +132,9 @@ struct ControlInput {
   std::optional<PayloadState> payload;           // PC3 (and PCE on PC3)
   std::optional<MassProperties> known_mass;      // PC2+, PCE, TC1, TC2: total body if known
   Wrench external_wrench = Wrench::Zero();       // [N, N·m] w_e estimate at P in F_b (ROWC jet)
+  // A stop is under way (SafetyState STOPPING): TC1/TC2 distribute within [min, max], the
+  // tension.stop_reserve_n kept until then is the stop's.
+  bool stopping = false;
 };
 
 enum class [[nodiscard]] ControlStatus {
@@ -231,8 +234,15 @@ class ControlCycle {
   CableVector rho_;            // [m/rad] r_w / N
   CableVector inertia_q_;      // [kg·m^2] I_q of the drives, motor side
   CableVector torque_limit_;   // [N·m]
-  CableVector t_min_, t_max_;  // [N]
-  CableVector t_min_margin_, t_max_margin_;  // [N] TC1/TC2 bounds with the friction margin
+  // TC1/TC2 distribution bounds [N]: t_min_/t_max_ and with the friction margin, of this cycle:
+  // `operating_` (within the stop reserve) or, while stopping, `stopping_` (the whole range).
+  struct DistributionBounds {
+    CableVector lo, hi, lo_margin, hi_margin;
+  };
+  DistributionBounds operating_, stopping_;
+  void use_bounds(const DistributionBounds& b);
+  CableVector t_min_, t_max_;
+  CableVector t_min_margin_, t_max_margin_;
 
   PdController pd_;
   SmlController sml_;
