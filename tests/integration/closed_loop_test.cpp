@@ -119,6 +119,7 @@ class Recorder {
   CableVector e_sq = CableVector::Zero();    // [rad^2]
   CableVector e_static = CableVector::Zero();  // [rad] e_q at the last cycle before the motion
   std::vector<double> late_e_max;            // [rad] max |e_q| per motor over the last quarter
+  std::vector<double> e_max_by_second;       // [rad] max |e_q| over the motors, per second of the motion
   CableVector t_desired_min = CableVector::Constant(1e300);   // [N]
   CableVector t_desired_max = CableVector::Constant(-1e300);  // [N]
   std::uint64_t tda_infeasible = 0;
@@ -188,6 +189,10 @@ class Recorder {
     ++status_samples;
     e_max = e_max.cwiseMax(e);
     e_sq += e.cwiseProduct(e);
+    const double rate = cell_ != nullptr ? cell_->control.rate : 500.0;  // [Hz]
+    const auto second = static_cast<std::size_t>(static_cast<double>(s.cycle - *start) / rate);
+    if (e_max_by_second.size() <= second) e_max_by_second.resize(second + 1, 0.0);
+    e_max_by_second[second] = std::max(e_max_by_second[second], e.maxCoeff());
     if (late_e_max.empty()) late_e_max.assign(kCableCount, 0.0);
     if (s.cycle >= *end - (*end - *start) / 4) {
       for (int i = 0; i < kCableCount; ++i) late_e_max[static_cast<std::size_t>(i)] = std::max(late_e_max[static_cast<std::size_t>(i)], e(i));
@@ -238,6 +243,9 @@ void summarize(TestSummary& summary, const Recorder& r) {
   CableVector late = CableVector::Zero();
   for (int i = 0; i < kCableCount && !r.late_e_max.empty(); ++i) late(i) = r.late_e_max[static_cast<std::size_t>(i)];
   summary["joint_error_last_quarter_max_deg"] = degrees(late);
+  std::vector<double> by_second;
+  for (const double e : r.e_max_by_second) by_second.push_back(e * kRadToDeg);
+  summary["joint_error_max_by_second_deg"] = by_second;
   summary["cartesian_error_max_mm"] = 1e3 * r.cartesian_max;
   summary["cartesian_error_rms_mm"] =
       1e3 * std::sqrt(r.cartesian_sq / std::max<double>(1.0, static_cast<double>(r.motion_samples)));
@@ -326,7 +334,8 @@ TEST_P(ClosedLoopRomp, FollowsTheTestTrajectory) {
                                 .lockstep_timeout_ms = 500,
                                 .load = c.load,
                                 .start_pose = kRompStart,
-                                .extra = {"--lockstep-follow", pc3 ? "setpoint,payload" : "setpoint"}}));
+                                .start_motors = "rigid",
+                                .extra = {"--empty-stands", "--lockstep-follow", pc3 ? "setpoint,payload" : "setpoint"}}));
   group.start(env.service("control", {"--architecture", c.architecture, "--controller", c.controller}));
   const auto ready = group.wait_ready({"sim", "control"}, kReadyTimeout);
   ASSERT_TRUE(ready) << ready.message;
@@ -369,10 +378,11 @@ TEST_P(ClosedLoopRomp, FollowsTheTestTrajectory) {
   EXPECT_GT(recorder.motion_samples, static_cast<std::uint64_t>(c.seconds * 500.0 * 0.99));
 
   // The platform follows the trajectory: the Cartesian error is mostly the elastic sag under the
-  // load (no PCE; the seed: about 10 mm per 100 kg). Measured max: PD MPNC 7.2, MP 17.2, MPM2
-  // 41 mm; SML adds its start transient (MP 63 mm, MPNC 50 mm, MPM2 37 mm).
-  const bool sml = std::string(c.controller) == "SML";
-  EXPECT_LT(recorder.cartesian_max, (sml ? 0.08 : 0.025) + 0.12e-3 * std::abs(c.mass - cell.platform.mass)) << "[m]";
+  // load (no PCE; the seed: about 10 mm per 100 kg). The sim starts as these architectures hold the
+  // cell (--start-motors rigid: the platform sagged at A, the stands empty), so no controller has a
+  // start transient from the cables' stretch. Measured max: PD MPNC 7.2, MP 17.2, MPM1 29.2, MPM2
+  // 41.3 mm; SML 7.1, 17.4, 28.9, 41.7 mm (60 s: 43.1 mm).
+  EXPECT_LT(recorder.cartesian_max, 0.025 + 0.12e-3 * std::abs(c.mass - cell.platform.mass)) << "[m]";
   // Joint errors, averaged over the stretch and the motors [deg].
   const double n = std::max<double>(1.0, static_cast<double>(recorder.status_samples));
   const double mean_error = recorder.e_sum.mean() / n * kRadToDeg;
@@ -391,10 +401,18 @@ TEST_P(ClosedLoopRomp, FollowsTheTestTrajectory) {
     EXPECT_LT(std::abs(mean_error), 1.0);
     EXPECT_LT((recorder.e_sum / n).cwiseAbs().maxCoeff() * kRadToDeg, 3.0);
   }
-  if (!pd && c.seconds >= 59.0 && !recorder.late_e_max.empty()) {
-    // SML converges: the last quarter's largest error is below the run's largest.
-    const double late = *std::max_element(recorder.late_e_max.begin(), recorder.late_e_max.end());
-    EXPECT_LT(late, recorder.e_max.maxCoeff());
+  if (!pd && c.seconds >= 59.0) {
+    // SML converges along its sliding surface at lambda: the transient of the motion's start
+    // (measured MPM2: 167 deg in the first second; seed: about 150 deg) is down by a factor of ten
+    // or more within 25 s (measured 7.9 deg in the 25th second), before the next excitation (26 s:
+    // 225 deg, again converging at lambda).
+    const auto& e = recorder.e_max_by_second;
+    ASSERT_GE(e.size(), 26U);
+    const double early = *std::max_element(e.begin(), e.begin() + 5);
+    summary["sml_start_transient_deg"] = early * kRadToDeg;
+    summary["sml_second_25_deg"] = e[24] * kRadToDeg;
+    EXPECT_GT(early * kRadToDeg, 5.0) << "[deg] no start transient to converge from";
+    EXPECT_LT(e[24], 0.1 * early) << "[deg] SML did not converge within 25 s";
   }
 }
 

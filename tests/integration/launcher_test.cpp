@@ -156,8 +156,9 @@ TEST(Launcher, PlanListsTheServicesInStartOrder) {
 
   // Lockstep: the sim follows trajectory, safety and estimation; safety publishes every cycle.
   group.start([&] {
-    launch::ProcessSpec spec = launcher_process(env, {"--print-plan", "--json", "--lockstep", "--run-dir",
-                                                      (env.log_directory() / "plan-lockstep").string()});
+    launch::ProcessSpec spec =
+        launcher_process(env, {"--print-plan", "--json", "--lockstep", "--sim-start-motors", "rigid", "--run-dir",
+                               (env.log_directory() / "plan-lockstep").string()});
     spec.name = "launcher-lockstep";
     return spec;
   }());
@@ -175,6 +176,10 @@ TEST(Launcher, PlanListsTheServicesInStartOrder) {
   ASSERT_NE(follow, sim.end());
   ASSERT_NE(follow + 1, sim.end());
   EXPECT_EQ(*(follow + 1), "setpoint,safety,payload");
+  const auto motors = std::find(sim.begin(), sim.end(), "--start-motors");
+  ASSERT_NE(motors, sim.end()) << "--sim-start-motors is the sim's --start-motors";
+  ASSERT_NE(motors + 1, sim.end());
+  EXPECT_EQ(*(motors + 1), "rigid");
   const auto safety = arguments_of("safety");
   EXPECT_NE(std::find(safety.begin(), safety.end(), "--heartbeat-cycles"), safety.end());
   EXPECT_EQ(std::find(sim.begin(), sim.end(), "--rt-priority"), sim.end()) << "lockstep: no SCHED_FIFO";

@@ -237,6 +237,61 @@ TEST(SimSetup, StartStateIsAStaticEquilibriumWithBrakesEngaged) {
                std::invalid_argument);
 }
 
+TEST(SimSetup, RigidStartMotorsHoldTheRigidCableAnglesAndThePlatformSags) {
+  // --start-motors rigid: the motors where a controller without elastic compensation holds them
+  // for the start pose, the loaded platform below it on its stretched cables; the elastic start
+  // (default) has the platform exactly at the pose on other motor angles.
+  const CellModel& cell = test::cell("romp");
+  Plant plant(cell);
+  const StartLoad load = resolve_load(cell, "MPM2");
+  const Pose a = pose_from_xyz_rpy((Vec6() << -0.3, -1.4, 1.0, 0, 0, 0).finished());
+  const StartState elastic = start_state(plant, load, a);
+  const StartState rigid = start_state(plant, load, a, StartMotors::kRigid);
+  const CableVector q_rigid = rigid_motor_angles(cell, plant.physics_model(), a);
+  EXPECT_LT((rigid.initial.motor_angles - q_rigid).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((elastic.initial.pose.position - a.position).norm(), 1e-12);
+  // MP+M2 at A: M1's stand lies under A, so the sagging platform sits down on M1, level, its
+  // magnet faces on the plate's top face; the plate carries what the cables do not.
+  EXPECT_EQ(rigid.support_plate, "M1");
+  double lowest = 1e9;
+  for (const Magnet& magnet : cell.magnets) {
+    lowest = std::min(lowest, (rigid.initial.pose.position + rigid.initial.pose.rotation * magnet.position_platform).z());
+  }
+  EXPECT_NEAR(lowest, cell.plates[0].position.z(), 1e-4) << "[m] magnet faces on M1's top face";
+  EXPECT_GT(rigid.support_force, 100.0) << "[N]";
+  const double weight = combine(cell.platform, load.payload).mass * 9.81;
+  EXPECT_LT(rigid.support_force, weight);
+  // MP+M1 (M1 under the magnets, stand 1 empty): nothing under the platform, it hangs sagged.
+  const StartState rigid_m1 = start_state(plant, resolve_load(cell, "MPM1"), a, StartMotors::kRigid);
+  EXPECT_TRUE(rigid_m1.support_plate.empty());
+  EXPECT_EQ(rigid_m1.initial.absent_plates, 1u) << "M1 is under the magnets, not on its stand";
+  EXPECT_EQ(elastic.initial.absent_plates, 2u) << "M2 is under the magnets, not on its stand";
+  EXPECT_EQ(start_state(plant, load, a, StartMotors::kRigid, true).initial.absent_plates, 3u) << "empty stands";
+  EXPECT_LT(rigid_m1.initial.pose.position.z(), a.position.z() - 0.005) << "[m] the platform sags";
+  // The motors of the elastic start wind in more than the rigid angles (they hold the stretch).
+  EXPECT_GT((elastic.initial.motor_angles - q_rigid).maxCoeff(), 1.0) << "[rad]";
+  EXPECT_TRUE(rigid.initial.brakes_engaged);
+  EXPECT_GT(rigid.tensions.minCoeff(), 0.0);
+  plant.reset(rigid.initial);
+  PlantInput input;
+  PlantOutput output;
+  for (int k = 0; k < 100; ++k) ASSERT_EQ(plant.step(input, output), StepResult::kOk);
+  EXPECT_LT((plant.pose().position - rigid.initial.pose.position).norm(), 1e-4) << "[m] not at rest";
+  plant.reset(rigid_m1.initial);
+  EXPECT_TRUE(plant.plates()[0].absent);
+  EXPECT_FALSE(plant.plates()[1].absent);
+  for (int k = 0; k < 100; ++k) ASSERT_EQ(plant.step(input, output), StepResult::kOk);
+  EXPECT_LT((plant.pose().position - rigid_m1.initial.pose.position).norm(), 1e-5) << "[m] not at rest";
+  // MPNC (266 kg, lighter than the calibration state): it sits down on M1 tilted, on part of its
+  // magnets; also at rest.
+  const StartState rigid_nc = start_state(plant, resolve_load(cell, "MPNC"), a, StartMotors::kRigid);
+  EXPECT_EQ(rigid_nc.support_plate, "M1");
+  plant.reset(rigid_nc.initial);
+  for (int k = 0; k < 100; ++k) ASSERT_EQ(plant.step(input, output), StepResult::kOk);
+  EXPECT_LT((plant.pose().position - rigid_nc.initial.pose.position).norm(), 1e-4) << "[m] not at rest";
+  EXPECT_STREQ(to_string(StartMotors::kRigid), "rigid");
+}
+
 TEST(SimOptions, StartPoseIsMetresAndDegrees) {
   const Vec6 pose = parse_start_pose("0.1, -0.2,1.5,0,0,90");
   EXPECT_NEAR(pose(2), 1.5, 1e-12);

@@ -102,6 +102,7 @@ class Rig {
         if (sp[i].mode == cdpr_MOTION_MODE_STOPPING) {
           if (stopping_setpoints == 0) {
             stop_begin = vec3(last_setpoint.position);
+            stop_from = last_setpoint;
             stop_first_cycle = sp[i].cycle;
           }
           stop_last_cycle = sp[i].cycle;
@@ -224,6 +225,7 @@ class Rig {
   std::uint64_t stop_first_cycle = 0;
   std::uint64_t stop_last_cycle = 0;
   Vec3 stop_begin = Vec3::Zero();  // setpoint position just before the first STOPPING setpoint
+  cdpr_PlatformSetpoint stop_from{};  // the setpoint just before the first STOPPING one (the stop's start)
   StatusCopy status;
   bool have_status = false;
   std::set<int> lines_seen;
@@ -496,10 +498,18 @@ TEST(TrajectoryService, RowcSafetyStoppingUsesTheStopProfileAndRefusesStartUntil
   const double stop_lag = (rig.stop_begin - p_stop0).norm();  // [m] travelled before the service saw STOPPING
   EXPECT_EQ(rig.last_setpoint.mode, cdpr_MOTION_MODE_HOLD);
   EXPECT_LT(rig.setpoint_speed(), 1e-9);
+  // The service plans the stop from its last PROGRAM setpoint (speed and acceleration along the path):
+  // that may still be on the ramp to the feed when STOPPING arrives.
+  ASSERT_EQ(rig.stop_from.mode, cdpr_MOTION_MODE_PROGRAM);
+  ASSERT_EQ(rig.stop_from.cycle + 1, rig.stop_first_cycle) << "the setpoint before the stop was not seen";
+  const Vec3 v_from = linear(rig.stop_from.twist);
+  const double v_stop = v_from.norm();
+  const double a_stop = v_from.normalized().dot(linear(rig.stop_from.acceleration));
+  EXPECT_GE(v_stop, v0 - 1e-9);
   StopProfile expected;
-  (void)time_optimal_stop(v0, 0.0, rig.cell.stop.jerk_limit, rig.cell.stop.deceleration_limit, expected);
+  (void)time_optimal_stop(v_stop, a_stop, rig.cell.stop.jerk_limit, rig.cell.stop.deceleration_limit, expected);
   // The stop starts on the cycle the STOPPING state is taken (a few cycles after it is written).
-  EXPECT_NEAR(stop_seconds, expected.total, 0.03) << "[s] stop duration";
+  EXPECT_NEAR(stop_seconds, expected.total, 0.015) << "[s] stop duration";
   EXPECT_NEAR(stop_distance, expected.distance, 0.004) << "[m] stop distance (from the last PROGRAM setpoint)";
   // Start refused while not NORMAL.
   const auto refused = rig.request(cdpr_MOTION_REQUEST_START);
@@ -531,14 +541,17 @@ TEST(TrajectoryService, RowcSafetyStoppingUsesTheStopProfileAndRefusesStartUntil
   const auto abort = rig.request(cdpr_MOTION_REQUEST_ABORT);
   ASSERT_TRUE(abort && abort->accepted);
   summary["v0_m_s"] = v0;
+  summary["stop_start_speed_m_s"] = v_stop;
+  summary["stop_start_acceleration_m_s2"] = a_stop;
   summary["stop_seconds"] = stop_seconds;
   summary["stop_expected_seconds"] = expected.total;
   summary["stop_distance_m"] = stop_distance;
   summary["stop_expected_distance_m"] = expected.distance;
   summary["restart_offset_m"] = first_offset;
   summary["stop_lag_m"] = stop_lag;
-  std::printf("safety stop from %.3f m/s: %.3f s (expected %.3f), %.1f mm (expected %.1f); restart offset %.2f mm\n",
-              v0, stop_seconds, expected.total, stop_distance * 1e3, expected.distance * 1e3, first_offset * 1e3);
+  std::printf("safety stop from %.3f m/s, %.3f m/s^2: %.3f s (expected %.3f), %.1f mm (expected %.1f); restart offset "
+              "%.2f mm\n",
+              v_stop, a_stop, stop_seconds, expected.total, stop_distance * 1e3, expected.distance * 1e3, first_offset * 1e3);
 }
 
 }  // namespace

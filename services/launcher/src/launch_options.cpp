@@ -34,6 +34,9 @@ void add_launch_options(CLI::App& app, LaunchOptions& options) {
                         "simulation paced by the wall clock (default)");
   app.add_option("--program", options.program, "built-in program name or G-code file to run once ready");
   app.add_option("--load", options.load, "load attached at start: M0 (platform alone), a plate id (M1, M2) or a named load");
+  app.add_option("--sim-start-motors", options.sim_start_motors,
+                 "where the simulated motors start: elastic (the platform at rest exactly at home) or rigid (at the "
+                 "rigid-cable angles a controller without elastic compensation holds; the platform sagged)");
   app.add_flag("--home-stops", options.home_stops,
                "simulated home stops: the platform rests on seats at the home pose (`cdpr calibrate manual`)");
   app.add_option("--duration", options.duration, "[s] drive time to run (default: until the program ends, or Ctrl-C)")
@@ -94,6 +97,7 @@ void validate(const LaunchOptions& options) {
   check_choice("--pce-mass", options.pce_mass, std::array<std::string_view, 2>{"known", "estimate"});
   check_choice("--tda", options.tda,
                std::array<std::string_view, 5>{"barycenter", "sotda", "closed-form", "closed-form-improved", "pinv"});
+  check_choice("--sim-start-motors", options.sim_start_motors, std::array<std::string_view, 2>{"elastic", "rigid"});
   check_choice("--estimator-model", options.estimator_model, std::array<std::string_view, 2>{"points", "pulleys"});
   check_choice("--estimator-source", options.estimator_source,
                std::array<std::string_view, 3>{"sensors", "torques", "raw-torques"});

@@ -67,6 +67,10 @@ std::vector<ServiceLaunch> service_plan(const LaunchOptions& options, const Plan
     sim.arguments.insert(sim.arguments.end(), {"--lockstep-follow", "setpoint,safety,payload"});
   }
   if (options.home_stops) sim.arguments.push_back("--home-stops");
+  if (options.sim_start_motors) {
+    sim.arguments.push_back("--start-motors");
+    sim.arguments.push_back(*options.sim_start_motors);
+  }
   if (!options.load.empty()) {
     sim.arguments.push_back("--load");
     sim.arguments.push_back(options.load);

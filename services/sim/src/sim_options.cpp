@@ -120,6 +120,17 @@ void add_sim_options(CLI::App& app, SimOptions& options) {
   app.add_option_function<std::string>(
       "--start-pose", [&options](const std::string& value) { options.start_pose = parse_start_pose(value); },
       "Start pose x,y,z,roll,pitch,yaw [m, deg] (default: the cell's home), static equilibrium, brakes on");
+  app.add_option_function<std::string>(
+         "--start-motors",
+         [&options](const std::string& value) {
+           options.start_motors = value == "rigid" ? StartMotors::kRigid : StartMotors::kElastic;
+         },
+         "Motors at the start pose: elastic (the platform at rest exactly there) or rigid (at the rigid-cable "
+         "angles a controller without elastic compensation holds; the platform sags by the cables' stretch)")
+      ->check(CLI::IsMember({"elastic", "rigid"}))
+      ->default_str("elastic");
+  app.add_flag("--empty-stands", options.empty_stands,
+               "No plate on the stands: only the --load plate exists (position-control experiments without parts)");
   app.add_option("--seed", options.seed, "Noise seed (default: the cell's simulation seed)");
   app.add_flag("--home-stops", options.home_stops,
                "Model the home stops: the platform rests on seats at the cell's home pose (manual calibration)");

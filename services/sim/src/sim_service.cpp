@@ -119,6 +119,7 @@ struct SimService::Impl {
   Plant plant;
   StartLoad load;
   bool start_plate_attached = false;
+  std::uint32_t absent_plates = 0;  // the start plate is under the magnets, not on its stand
   double period_s;
   std::int64_t period_ns;
 
@@ -232,13 +233,14 @@ SimService::Impl::Impl(SimServiceSettings settings)
   }
 
   const Pose pose = options.start_pose ? pose_from_xyz_rpy(*options.start_pose) : cell.home;
-  const StartState start = start_state(plant, load, pose);
+  const StartState start = start_state(plant, load, pose, options.start_motors, options.empty_stands);
   if ((pose.position.array() < cell.workspace.min.array()).any() ||
       (pose.position.array() > cell.workspace.max.array()).any()) {
     spdlog::warn("sim: start pose ({:.3f}, {:.3f}, {:.3f}) m is outside the workspace box of cell {}", pose.position.x(),
                  pose.position.y(), pose.position.z(), cell.name);
   }
   plant.reset(start.initial);
+  absent_plates = start.initial.absent_plates;
   start_plate_attached = !load.plate_id.empty();
 
   // The cycle-0 sample: the plant at rest in its start state (no step yet).
@@ -258,12 +260,18 @@ SimService::Impl::Impl(SimServiceSettings settings)
   output.truth.body = plant.body();
   output.truth.payload_mass = plant.body().mass - cell.platform.mass;
 
-  spdlog::info("sim: cell {} at {} Hz, mode {}, load \"{}\"{}, start pose ({:.4f}, {:.4f}, {:.4f}) m, total mass {:.1f} kg, "
-               "start tensions {:.1f} .. {:.1f} N, require-safety {}",
+  const Vec3 at = plant.pose().position;
+  spdlog::info("sim: cell {} at {} Hz, mode {}, load \"{}\"{}, start pose ({:.4f}, {:.4f}, {:.4f}) m, motors {} "
+               "(platform at ({:.4f}, {:.4f}, {:.4f}) m), total mass {:.1f} kg, start tensions {:.1f} .. {:.1f} N, "
+               "require-safety {}",
                cell.name, cell.control.rate, to_string(options.mode), load.name,
                load.plate_id.empty() ? "" : " (plate " + load.plate_id + ")", pose.position.x(), pose.position.y(),
-               pose.position.z(), plant.body().mass, start.tensions.minCoeff(), start.tensions.maxCoeff(),
-               options.require_safety);
+               pose.position.z(), to_string(options.start_motors), at.x(), at.y(), at.z(), plant.body().mass,
+               start.tensions.minCoeff(), start.tensions.maxCoeff(), options.require_safety);
+  if (!start.support_plate.empty()) {
+    spdlog::info("sim: the sagged platform sits on plate {}, which carries {:.1f} N", start.support_plate,
+                 start.support_force);
+  }
 }
 
 void SimService::Impl::drain_commands() noexcept {
@@ -422,6 +430,7 @@ void SimService::Impl::drop_start_plate() {
   state.motor_angles = plant.motor_angles();
   state.motor_speeds = plant.motor_speeds();
   state.payload = MassProperties{};
+  state.absent_plates = absent_plates;  // the dropped plate does not go back to its stand
   state.brakes_engaged = output.brake_engaged[0];
   state.tool_axis_position = output.truth.tool_axis_position;
   plant.reset(state);

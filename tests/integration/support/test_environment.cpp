@@ -78,6 +78,7 @@ launch::ProcessSpec sim_process(const TestEnvironment& environment, const SimArg
                                 "--lockstep-start-timeout-ms", std::to_string(arguments.lockstep_start_timeout_ms)};
   if (!arguments.load.empty()) a.insert(a.end(), {"--load", arguments.load});
   if (!arguments.start_pose.empty()) a.insert(a.end(), {"--start-pose", arguments.start_pose});
+  if (!arguments.start_motors.empty()) a.insert(a.end(), {"--start-motors", arguments.start_motors});
   if (arguments.seed) a.insert(a.end(), {"--seed", std::to_string(*arguments.seed)});
   if (arguments.require_safety) a.emplace_back("--require-safety");
   a.insert(a.end(), arguments.extra.begin(), arguments.extra.end());

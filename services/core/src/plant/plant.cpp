@@ -211,6 +211,7 @@ void Plant::reset(const PlantInitialState& initial) {
   for (std::size_t j = 0; j < plates_.size(); ++j) {
     plates_[j] = PlateState{};
     plates_[j].pose.position = cell_.plates[j].position;
+    plates_[j].absent = j < 32 && ((initial.absent_plates >> j) & 1u) != 0;
   }
   attached_plate_ = -1;
   last_placed_plate_ = -1;
@@ -324,7 +325,7 @@ void Plant::compute_forces(const StateVector& y, const Mat3& rotation_n, double 
   if (options_.plate_contact && magnet_count_ > 0) {
     for (std::size_t j = 0; j < plates_.size(); ++j) {
       const PlateState& plate = plates_[j];
-      if (plate.carried) {
+      if (plate.carried || plate.absent) {
         continue;
       }
       const Vec3 half = 0.5 * cell_.plates[j].size;
@@ -611,6 +612,9 @@ void Plant::update_plates(const PlantIo& io, PlantTruth& truth) {
   }
   for (std::size_t j = 0; j < plates_.size(); ++j) {
     PlateState& plate = plates_[j];
+    if (plate.absent) {
+      continue;
+    }
     const Plate& spec = cell_.plates[j];
     const std::uint32_t mask = magnets_over_plate(io, plate, spec);
     if (mask == 0) {

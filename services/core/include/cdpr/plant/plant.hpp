@@ -106,6 +106,8 @@ struct PlantInitialState {
                                 // mass 0 = none
   bool brakes_engaged = true;   // brakes hold the motors at the start
   double tool_axis_position = 0.0;  // [m]
+  // Bit j: plate j is not on its stand (e.g. it is `payload`, attached at start): no contact, no pick.
+  std::uint32_t absent_plates = 0;
 };
 
 // The initial state at rest at an equilibrium (brakes engaged by default).
@@ -141,6 +143,7 @@ struct PlateState {
   bool carried = false;
   Pose relative;              // plate pose in F_p while carried
   std::uint32_t holding_magnets = 0;  // bit k: magnet k over the plate when it was picked
+  bool absent = false;        // not in the cell (PlantInitialState::absent_plates)
 };
 
 class Plant {

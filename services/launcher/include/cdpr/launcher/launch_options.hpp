@@ -3,6 +3,7 @@
 // the experiment overrides handed to the services, and where the run's files go.
 //
 //   deploy/run CELL [--lockstep|--realtime] [--program NAME|FILE] [--load M0|M1|M2|MP...]
+//              [--sim-start-motors elastic|rigid]
 //              [--duration s] [--repeat] [--report PATH.json] [--headless] [--port N]
 //              [--architecture PC1|PC2|PC2+|PC3|PCE|TC1|TC2] [--controller PD|SML]
 //              [--tda barycenter|sotda] [--nu NU] [--known-mass KG]
@@ -32,6 +33,7 @@ struct LaunchOptions {
   std::string program;                       // built-in program name or G-code file; empty = none
   std::string load;                          // sim --load (M0 = the platform alone)
   bool home_stops{false};                    // sim --home-stops (manual calibration at home)
+  std::optional<std::string> sim_start_motors;  // sim --start-motors elastic|rigid (default: the sim's, elastic)
   std::optional<double> duration;            // [s] drive time to run (default: the program's end)
   bool repeat{false};                        // start the program again when it completes, until
                                              // --duration (soak runs)

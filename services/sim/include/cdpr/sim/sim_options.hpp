@@ -31,6 +31,7 @@
 
 #include "cdpr/model/types.hpp"
 #include "cdpr/runtime/service/service_options.hpp"
+#include "cdpr/sim/sim_setup.hpp"
 
 namespace CLI {
 class App;
@@ -71,6 +72,8 @@ struct SimOptions {
   std::string load;                     // empty = nothing attached (MP)
   std::string calibration_file;         // empty = none
   std::optional<Vec6> start_pose;       // [m, m, m, rad, rad, rad] x y z roll pitch yaw
+  StartMotors start_motors = StartMotors::kElastic;  // where the motors stand at the start pose
+  bool empty_stands = false;                          // no plate on the stands (only the --load plate exists)
   std::optional<unsigned> seed;
   bool require_safety = false;
   bool home_stops = false;              // the platform rests on stops at the home pose (plant.hpp)

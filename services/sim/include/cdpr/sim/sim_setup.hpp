@@ -16,6 +16,15 @@
 // Start pose: minimum-norm tensions around the calibration tensions (the pre-tensions measured at
 // home) that balance platform + load at the pose (minimum_norm_tensions), the unstrained lengths and
 // motor angles of that equilibrium (Plant::equilibrium), brakes engaged, at rest.
+// With StartMotors::kRigid (--start-motors rigid) the motors stand instead where a controller
+// without elastic compensation holds them for the start pose (rigid_motor_angles: the rigid
+// cables' lengths), and the platform rests where those elastic cables carry it
+// (equilibrium_at_motor_angles): below the start pose by the cables' stretch under the load. If a
+// resting plate lies under the magnets there (ROMP: plate M1's stand under the test trajectory's
+// start A), the sagging platform sits down on it instead: the plant's own dynamics (braked motors,
+// cables, the magnet faces' contact with the plate) relaxed to rest from where the deepest magnet
+// face touches the top face; the plate carries what the cables do not (throws if it does not come
+// to rest within 30 s of simulated time).
 
 #include <string>
 #include <string_view>
@@ -37,9 +46,22 @@ struct StartState {
   PlantInitialState initial;           // for Plant::reset
   CableVector tensions = CableVector::Zero();        // [N] equilibrium tensions
   CableVector holding_torque = CableVector::Zero();  // [N·m] (r_w/N) t
+  std::string support_plate;                         // rigid start: the plate the platform sits on, or empty
+  double support_force = 0.0;                        // [N] what that plate carries
 };
 
+enum class StartMotors {
+  kElastic,  // the platform at rest exactly at the start pose (default)
+  kRigid,    // the motors at the rigid-cable angles of the start pose, the platform sagged
+};
+
+// "elastic" / "rigid".
+[[nodiscard]] const char* to_string(StartMotors motors);
+
 // Throws when the pose has no equilibrium with positive tensions or the geometry fails.
-[[nodiscard]] StartState start_state(const Plant& plant, const StartLoad& load, const Pose& pose);
+// `empty_stands`: every plate not attached at start is away (--empty-stands: experiments without
+// parts on the stands).
+[[nodiscard]] StartState start_state(const Plant& plant, const StartLoad& load, const Pose& pose,
+                                     StartMotors motors = StartMotors::kElastic, bool empty_stands = false);
 
 }  // namespace cdpr::sim

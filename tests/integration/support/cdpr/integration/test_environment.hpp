@@ -84,6 +84,7 @@ struct SimArguments {
   int lockstep_start_timeout_ms = 20000;
   std::string load{};             // --load, empty = none
   std::string start_pose{};       // --start-pose "x,y,z,r,p,y" [m, deg], empty = home
+  std::string start_motors{};     // --start-motors elastic|rigid, empty = the sim's default (elastic)
   std::optional<unsigned> seed{};
   bool require_safety = false;
   std::vector<std::string> extra{};  // appended as is
