@@ -13,7 +13,8 @@ add_subdirectory(support)
 file(GLOB integration_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 if(integration_test_sources)
   cdpr_executable(integration_tests SOURCES ${integration_test_sources}
-                  DEPS cdpr_integration_support cdpr::sim_service cdpr::trajectory_service cdpr::core cdpr_test_support
+                  DEPS cdpr_integration_support cdpr::sim_service cdpr::trajectory_service cdpr::core cdpr::runtime_calibration
+                       cdpr_test_support
                        GTest::gtest_main)
   # The service executables the tests start (those that exist in this tree).
   foreach(service cdpr-sim cdpr-control cdpr-trajectory cdpr-estimation cdpr-safety cdpr-launch cdpr-gateway cdpr)

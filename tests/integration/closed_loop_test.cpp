@@ -3,16 +3,19 @@
 // `cdpr gcode plan`, PlatformSetpoint synchronised to DriveState) until cdpr-trajectory exists.
 //
 // ROMP, the seed's test trajectory (cells.md: A -> B -> arc C -> D -> E and back, 60 s), loads
-// MPNC, MP, MPM1, MPM2 x PC2-PD, PC2-SML, PC3-PD; the first 12 s (lift A -> B and the start of the
-// arc) for every combination, the full 60 s once (MPM2, PC2-SML: the slowest convergence).
+// MPNC, MP, MPM1, MPM2 x PC1/PC2/PC3 x PD/SML; the first 12 s (lift A -> B and the start of the
+// arc) for every combination, the full 60 s for PC1-SML and PC2-SML with MPM2 (the convergence).
+// The sim starts as these architectures (no elastic compensation) hold the cell: the motors at
+// the rigid-cable angles of A, the platform sagged (--start-motors rigid), no plate on the stands.
 // PC3 gets its payload from an oracle PayloadEstimate (true mass and centre of mass of SimTruth,
 // published by the player) until cdpr-estimation exists: the test checks the control side of PC3.
 // Checked: the platform follows the trajectory (SimTruth vs the setpoint), no cable goes slack,
 // tensions stay below the planning maximum, and the joint errors behave as in the seed:
-//  - PC2-PD knows only the platform (366 kg): its error at rest is the PD's answer to the missing
-//    (or extra) weight, e = (r_w/N) W+ (dm g) / Kp per motor, so it grows with |m - 366 kg|;
-//  - PC2-SML: the twisting/linear law integrates: its error at the end of the stretch is below the
-//    PD's static error of the same load;
+//  - PC1-PD (no feedforward) and PC2-PD (the platform's 366 kg): the error is the PD's answer to
+//    the weight the feedforward misses, e = (r_w/N) W+ (dm g) / Kp per motor: it grows with the
+//    load (PC1: dm = m) or with |m - 366 kg| (PC2);
+//  - SML: the start transient of the motion converges along the sliding surface at lambda
+//    (the 60 s runs);
 //  - PC3-PD with the true mass and centre of mass: the static error nearly vanishes.
 // ROWC: TC2-PD with SOTDA nu = 0.9 along rowc-test-line with the water jet on during the cleaning
 // stroke (the program's M8/M9 as IoCommand): true tensions inside [10, 150] N at every cycle. And
@@ -340,7 +343,9 @@ TEST_P(ClosedLoopRomp, FollowsTheTestTrajectory) {
   const auto ready = group.wait_ready({"sim", "control"}, kReadyTimeout);
   ASSERT_TRUE(ready) << ready.message;
 
-  const double missing_mass = pc3 ? 0.0 : c.mass - cell.platform.mass;  // [kg] PC2 knows the platform
+  const bool pc1 = std::string(c.architecture) == "PC1";
+  // [kg] missing from the feedforward: PC1 has none, PC2 knows the platform, PC3 the payload too.
+  const double missing_mass = pc3 ? 0.0 : (pc1 ? c.mass : c.mass - cell.platform.mass);
   DdsProbe probe(env);
   Recorder recorder(probe, &cell, missing_mass);
   SetpointPlayerOptions options{.hold_cycles = 500, .play_duration = c.seconds};
@@ -391,11 +396,12 @@ TEST_P(ClosedLoopRomp, FollowsTheTestTrajectory) {
   summary["pd_static_error_predicted_all_motors_deg"] = mean_predicted;
   const bool pd = std::string(c.controller) == "PD";
   if (pd && !pc3) {
-    // PC2-PD: the PD carries the weight the feedforward misses (MPNC -1.09 vs -1.11 predicted,
-    // MP -0.03 vs 0, MPM2 2.55 vs 2.77 measured): the static error grows with |m - 366 kg|.
+    // PC1/PC2-PD: the PD carries the weight the feedforward misses (PC2: MPNC -1.10 vs -1.11
+    // predicted, MP -0.03 vs 0, MPM2 2.55 vs 2.77 measured; PC1: MPNC 3.49 vs 2.96, MPM2 7.30 vs
+    // 6.84): the static error grows with the missing mass.
     EXPECT_NEAR(mean_error, mean_predicted, 0.3 * std::abs(mean_predicted) + 0.5);
   }
-  if (pc3) {
+  if (pc3 && pd) {
     // PC3-PD with the true mass and centre of mass: no static error left (MPM2: -0.22 deg
     // measured over the motors, at most 0.74 deg per motor; MPNC at most 2.25 deg per motor).
     EXPECT_LT(std::abs(mean_error), 1.0);
@@ -403,9 +409,9 @@ TEST_P(ClosedLoopRomp, FollowsTheTestTrajectory) {
   }
   if (!pd && c.seconds >= 59.0) {
     // SML converges along its sliding surface at lambda: the transient of the motion's start
-    // (measured MPM2: 167 deg in the first second; seed: about 150 deg) is down by a factor of ten
-    // or more within 25 s (measured 7.9 deg in the 25th second), before the next excitation (26 s:
-    // 225 deg, again converging at lambda).
+    // (measured MPM2: PC2 167 deg, PC1 250 deg in the first seconds; seed, PC1: up to 150 deg) is
+    // down by a factor of ten or more within 25 s (measured in the 25th second: PC2 7.9 deg, PC1
+    // 12 deg), before the next excitation (26 s: about 200 deg, again converging at lambda).
     const auto& e = recorder.e_max_by_second;
     ASSERT_GE(e.size(), 26U);
     const double early = *std::max_element(e.begin(), e.begin() + 5);
@@ -423,10 +429,18 @@ INSTANTIATE_TEST_SUITE_P(
                       RompCase{"MPNC", 266.0, "PC2", "SML", 12.0}, RompCase{"MP", 366.0, "PC2", "SML", 12.0},
                       RompCase{"MPM1", 488.0, "PC2", "SML", 12.0}, RompCase{"MPM2", 615.0, "PC2", "SML", 12.0},
                       RompCase{"MPNC", 266.0, "PC3", "PD", 12.0}, RompCase{"MP", 366.0, "PC3", "PD", 12.0},
-                      RompCase{"MPM1", 488.0, "PC3", "PD", 12.0}, RompCase{"MPM2", 615.0, "PC3", "PD", 12.0}),
+                      RompCase{"MPM1", 488.0, "PC3", "PD", 12.0}, RompCase{"MPM2", 615.0, "PC3", "PD", 12.0},
+                      RompCase{"MPNC", 266.0, "PC1", "PD", 12.0}, RompCase{"MP", 366.0, "PC1", "PD", 12.0},
+                      RompCase{"MPM1", 488.0, "PC1", "PD", 12.0}, RompCase{"MPM2", 615.0, "PC1", "PD", 12.0},
+                      RompCase{"MPNC", 266.0, "PC1", "SML", 12.0}, RompCase{"MP", 366.0, "PC1", "SML", 12.0},
+                      RompCase{"MPM1", 488.0, "PC1", "SML", 12.0}, RompCase{"MPM2", 615.0, "PC1", "SML", 12.0},
+                      RompCase{"MPNC", 266.0, "PC3", "SML", 12.0}, RompCase{"MP", 366.0, "PC3", "SML", 12.0},
+                      RompCase{"MPM1", 488.0, "PC3", "SML", 12.0}, RompCase{"MPM2", 615.0, "PC3", "SML", 12.0}),
     case_name);
 
-INSTANTIATE_TEST_SUITE_P(Full, ClosedLoopRomp, ::testing::Values(RompCase{"MPM2", 615.0, "PC2", "SML", 60.0}),
+INSTANTIATE_TEST_SUITE_P(Full, ClosedLoopRomp,
+                         ::testing::Values(RompCase{"MPM2", 615.0, "PC2", "SML", 60.0},
+                                           RompCase{"MPM2", 615.0, "PC1", "SML", 60.0}),
                          case_name);
 
 // ---------------------------------------------------------------------------------------------

@@ -21,6 +21,7 @@
 #include "cdpr/model/cable_geometry.hpp"
 #include "cdpr/model/winch_kinematics.hpp"
 #include "cdpr/plant/static_equilibrium.hpp"
+#include "cdpr/runtime/calibration/manual_calibration_client.hpp"
 #include "cdpr/runtime/config/calibration_file.hpp"
 #include "cdpr/test/test_cells.hpp"
 
@@ -128,6 +129,37 @@ struct CalibrationCell {
   std::uint64_t torque_cycles = 0;
   double z_max = -1e300, z_min = 1e300;  // [m] of the true P
 };
+
+TEST(ManualCalibrationClient, AStalledCallerDoesNotStepTheReleaseTorque) {
+  // The release ramps control's holding torques to zero in 2 s. A caller that stalls for 1 s
+  // (a loaded gateway) must not step the torque by half of it: the procedure's clock advances by
+  // at most kMaxProcedureStep per update.
+  const CellModel& cell = test::cell("romp");
+  runtime::ManualCalibrationClient client(cell, 1.0, 7);
+  cdpr_DriveState drive{};
+  cdpr_ControlStatus status{};
+  status.calibration_session = 7;
+  status.mode = cdpr_CONTROL_MODE_CALIBRATION_TORQUE;
+  for (int i = 0; i < kCableCount; ++i) status.tau[i] = 0.8;  // [N·m] held by position control
+  double now = 100.0;
+  const auto tau0 = [](const cdpr_CalibrationTorque& r) { return r.tau[0]; };
+  double previous = tau0(client.update(now, drive, nullptr, status, false));
+  for (int k = 0; k < 10; ++k) {
+    now += 0.02;
+    previous = tau0(client.update(now, drive, nullptr, status, false));
+  }
+  ASSERT_FALSE(client.finished()) << client.failure();
+  ASSERT_EQ(client.output().step, calibration::ManualCalibrationStep::kRelease);
+  EXPECT_LT(previous, 0.8);
+  EXPECT_GT(previous, 0.7);
+  now += 1.0;  // the stall
+  const double after = tau0(client.update(now, drive, nullptr, status, false));
+  EXPECT_NEAR(previous - after, 0.8 * runtime::kMaxProcedureStep / 2.0, 1e-9) << "[N·m] one bounded step";
+  // Regular updates go on ramping at 0.4 N·m/s.
+  now += 0.02;
+  const double next = tau0(client.update(now, drive, nullptr, status, false));
+  EXPECT_NEAR(after - next, 0.8 * 0.02 / 2.0, 1e-9);
+}
 
 TEST(ManualCalibration, RompRecordsPretensionsOnTheHomeStopsThroughControl) {
   CalibrationCell rig;

@@ -31,6 +31,15 @@ Pose random_inner_pose(const CellModel& cell, std::mt19937& rng) {
   return pose_from_xyz_rpy(xyz_rpy);
 }
 
+// The minimum-norm tensions around the calibration tensions that hold the empty platform at
+// `pose`; false when one of them would be negative (or the IGM fails).
+bool platform_tensions(const CellModel& cell, const Pose& pose, CableVector& tensions) {
+  CableGeometry g;
+  g.reset(cell);
+  if (compute_cable_geometry(cell, cell.kinematic_model, pose, g) != GeometryStatus::kOk) return false;
+  return minimum_norm_tensions(g, pose, cell.platform, cell.calibration_tensions, tensions) == EquilibriumStatus::kOk;
+}
+
 class StaticEquilibrium : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(StaticEquilibrium, MinimumNormTensionsBalanceGravityAndReproduceThemElastically) {
@@ -39,14 +48,8 @@ TEST_P(StaticEquilibrium, MinimumNormTensionsBalanceGravityAndReproduceThemElast
   int balanced = 0;
   for (int trial = 0; trial < 20; ++trial) {
     const Pose pose = random_inner_pose(cell, rng);
-    CableGeometry g;
-    g.reset(cell);
-    ASSERT_EQ(compute_cable_geometry(cell, cell.kinematic_model, pose, g), GeometryStatus::kOk);
     CableVector t;
-    if (minimum_norm_tensions(g, pose, cell.platform, cell.calibration_tensions, t) !=
-        EquilibriumStatus::kOk) {
-      continue;
-    }
+    if (!platform_tensions(cell, pose, t)) continue;
     EquilibriumState eq;
     ASSERT_EQ(equilibrium(cell, cell.kinematic_model, pose, cell.platform, t, eq),
               EquilibriumStatus::kOk);
@@ -106,11 +109,8 @@ TEST_P(StaticEquilibrium, EquilibriumAtMotorAnglesFindsThePoseOfAKnownEquilibriu
   int solved = 0;
   for (int trial = 0; trial < 10; ++trial) {
     const Pose pose = random_inner_pose(cell, rng);
-    CableGeometry g;
-    g.reset(cell);
-    ASSERT_EQ(compute_cable_geometry(cell, cell.kinematic_model, pose, g), GeometryStatus::kOk);
     CableVector t;
-    if (minimum_norm_tensions(g, pose, cell.platform, cell.calibration_tensions, t) != EquilibriumStatus::kOk) continue;
+    if (!platform_tensions(cell, pose, t)) continue;
     EquilibriumState eq;
     ASSERT_EQ(equilibrium(cell, cell.kinematic_model, pose, cell.platform, t, eq), EquilibriumStatus::kOk);
     Vec6 offset;

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <stdexcept>
@@ -53,10 +54,15 @@ void ManualCalibrationClient::fail(std::string why) {
 const cdpr_CalibrationTorque& ManualCalibrationClient::update(double now, const cdpr_DriveState& drive,
                                                                const cdpr_CableTension* tension,
                                                                const cdpr_ControlStatus& status, bool abort) {
-  if (start_ < 0.0) start_ = now;
+  if (start_ < 0.0) {
+    start_ = now;
+    last_now_ = now;
+  }
   const double t = now - start_;
+  procedure_time_ += std::clamp(now - last_now_, 0.0, kMaxProcedureStep);
+  last_now_ = std::max(last_now_, now);
   if (!finished_) {
-    in_.time = t;
+    in_.time = procedure_time_;
     in_.home_confirmed = true;
     in_.abort = abort;
     for (int i = 0; i < kCableCount; ++i) {

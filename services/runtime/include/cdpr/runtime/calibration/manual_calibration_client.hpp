@@ -5,7 +5,10 @@
 // checks cdpr-control's answers to its CalibrationTorque requests (idl/dds/control.idl,
 // cdpr/control/calibration_torque_mode.hpp). No I/O: the caller takes the samples, calls update()
 // at about 50 Hz (control drops a session after 200 ms without a request) and writes the returned
-// request; after finished() it writes release() a few times.
+// request; after finished() it writes release() a few times. The procedure's clock advances by
+// at most kMaxProcedureStep per update: after a stall of the caller (a loaded tool or gateway) the
+// ramps continue from where they were instead of jumping the torque by the stalled time's worth.
+// The take-over timeout counts in `now`.
 //
 // Tensions: the force sensors; on a cell without them the drives' measured torque / (r_w / N).
 
@@ -19,6 +22,8 @@
 #include "idl/dds/drive.h"
 
 namespace cdpr::runtime {
+
+inline constexpr double kMaxProcedureStep = 0.05;  // [s] largest advance of the procedure's clock per update
 
 class ManualCalibrationClient {
  public:
@@ -56,6 +61,8 @@ class ManualCalibrationClient {
   cdpr_CalibrationTorque request_{};
   std::uint64_t counter_ = 0;
   double start_ = -1.0;  // [s]
+  double last_now_ = 0.0;        // [s] `now` of the previous update
+  double procedure_time_ = 0.0;  // [s] the procedure's clock
   bool taken_over_ = false;
   bool finished_ = false;
   std::string failure_;
