@@ -1,8 +1,9 @@
 cmake_minimum_required(VERSION 3.25)
 project(cdpr VERSION 0.1.0 DESCRIPTION "Control software for cable-driven parallel robots" LANGUAGES C CXX)
 
-option(BUILD_TESTING "Build the unit, integration and fault tests" ON)
-option(CDPR_BUILD_BENCHMARKS "Build the Google Benchmark executables" ON)
+# The product alone by default (deploy/run): deploy/test turns the tests on, deploy/bench the benchmarks.
+option(BUILD_TESTING "Build the unit, integration and fault tests" OFF)
+option(CDPR_BUILD_BENCHMARKS "Build the Google Benchmark executables" OFF)
 option(CDPR_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(CDPR_ASSERTIONS "Keep assert() and Eigen's checks (incl. the malloc guard) in optimised builds" OFF)
 

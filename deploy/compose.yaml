@@ -52,7 +52,7 @@ services:
     <<: *cdpr-service
     restart: "no"
     command: [cdpr-sim, --cell, /etc/cdpr/cell.textproto, --domain, "0", --partition, "${CELL:-romp}",
-              --log-level, info, --mode, realtime, --require-safety]
+              --log-level, info, --mode, paced, --require-safety, --lockstep-follow, "setpoint,safety,payload"]
     healthcheck:
       <<: *health
       test: [CMD, cdpr, service-status, sim, --domain, "0", --partition, "${CELL:-romp}", --timeout, "3"]
@@ -60,7 +60,7 @@ services:
   safety:
     <<: *cdpr-service
     command: [cdpr-safety, --cell, /etc/cdpr/cell.textproto, --domain, "0", --partition, "${CELL:-romp}",
-              --log-level, info, --services, "drives,control,trajectory,estimation,gateway"]
+              --log-level, info, --services, "drives,control,trajectory,estimation,gateway", --heartbeat-cycles, "1"]
     healthcheck:
       <<: *health
       test: [CMD, cdpr, service-status, safety, --domain, "0", --partition, "${CELL:-romp}", --timeout, "3"]

@@ -46,3 +46,11 @@ if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
   if [[ $(id -u) -ne 0 ]]; then sudo_cmd=(sudo); fi
   "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null
 fi
+
+# The HMI's toolchain (Vite 6, Vitest 3) runs on Node.js 18 (Debian bookworm's nodejs), 20 and 22+.
+node_version=$(node -p 'process.versions.node')
+if (( ${node_version%%.*} < 18 )); then
+  echo "install-deps: Node.js $node_version is too old to build the HMI: it needs Node.js 18 or newer" >&2
+  echo "  (Debian bookworm: 'apt-get install nodejs npm' gives 18.x; or put a newer node first on PATH)" >&2
+  exit 1
+fi

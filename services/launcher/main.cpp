@@ -12,7 +12,8 @@
 
 int main(int argc, char** argv) {
   cdpr::launcher::LaunchOptions options;
-  CLI::App app{"deploy/run: runs a cable-driven parallel robot cell (simulation, services, HMI) as native processes"};
+  CLI::App app{"deploy/run: runs a cable-driven parallel robot cell (simulation, services, HMI) as native processes",
+               "deploy/run"};
   cdpr::launcher::add_launch_options(app, options);
   try {
     app.parse(argc, argv);

@@ -24,6 +24,7 @@
 #include "cdpr/calibration/self_calibration.hpp"
 #include "cdpr/runtime/config/calibration_file.hpp"
 #include "cli_support.hpp"
+#include "live_cell.hpp"
 #include "command_registry.hpp"
 #include "manual_calibration_live.hpp"
 
@@ -396,7 +397,8 @@ void write_manual_record(const ManualArgs& args, const CellModel& cell, const ca
 }
 
 void run_manual(const ManualArgs& args) {
-  const CellModel cell = load_cell_argument(args.cell);
+  const CellModel cell = load_cell_argument(args.simulate ? (args.cell.empty() ? std::string("romp") : args.cell)
+                                                          : resolve_live_cell(args.cell, args.partition, args.domain).cell);
   if (!args.simulate) {
     confirm_home(args, cell);
     LiveCalibrationOptions live;
@@ -479,7 +481,7 @@ void setup(CLI::App& cmd) {
 
   auto man_args = std::make_shared<ManualArgs>();
   CLI::App* man = cmd.add_subcommand("manual", "Guided manual calibration at the home pose");
-  man->add_option("--cell", man_args->cell, "cell file or reference cell name")->required();
+  man->add_option("--cell", man_args->cell, kLiveCellHelp);
   man->add_option("--out", man_args->out, "calibration file to write or update (text format)");
   man->add_option("--torque", man_args->torque, "pre-tension torque per motor [N·m]");
   man->add_flag("--simulate", man_args->simulate, "run against a simulated cell at home (no DDS)");

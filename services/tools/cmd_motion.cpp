@@ -4,7 +4,8 @@
 //   cdpr motion move-to x,y,z,roll,pitch,yaw     [m, deg]  (use `--` before negative values)
 //   cdpr motion status [--json]                  the last MotionStatus
 //   cdpr motion wait [--timeout s]               until the running program / move ends
-// Common options: --cell (file or romp/rowc: partition = cell name) --domain --partition
+// Common options: --cell --domain --partition (live_cell.hpp: the convention of every subcommand
+// that talks to a running cell)
 // --timeout s (answer wait, default 30 s; wait: default 3600 s) --speed f (move-to/home) --json.
 // A request is written once and the MotionStatus echoing its request_id is awaited (bounded):
 // prints accepted / refused with the reason. Exit 0 accepted, 1 refused or error (wait: the program
@@ -33,6 +34,7 @@
 #include "cdpr/runtime/service/service_options.hpp"
 #include "cdpr/trajectory/builtin_programs.hpp"
 #include "cli_support.hpp"
+#include "live_cell.hpp"
 #include "command_registry.hpp"
 
 namespace cdpr::tools {
@@ -165,9 +167,6 @@ int run_motion(const MotionCliOptions& o) {
   if (o.speed && !(*o.speed > 0.0 && *o.speed <= 1.0)) {
     throw CommandFailure("--speed: " + std::to_string(*o.speed) + ", expected in (0, 1]", 2);
   }
-  if (o.service.cell_file.empty() && o.service.partition.empty()) {
-    throw CommandFailure("motion: give --cell (file or romp/rowc) or --partition", 2);
-  }
 
   // Build the request before touching DDS (usage errors first).
   dds::OwnedSample<cdpr_MotionRequest> request;
@@ -216,13 +215,9 @@ int run_motion(const MotionCliOptions& o) {
   if (request->program_name == nullptr) dds::assign_string(request->program_name, "");
   if (request->program_text == nullptr) dds::assign_string(request->program_text, "");
 
-  std::string cell_name;
-  double rate = 500.0;
-  if (!o.service.cell_file.empty()) {
-    const CellModel cell = load_cell_argument(o.service.cell_file);
-    cell_name = cell.name;
-    rate = cell.control.rate;
-  }
+  const CellModel cell = load_cell_argument(resolve_live_cell(o.service.cell_file, o.service.partition, o.service.domain_id).cell);
+  const std::string cell_name = cell.name;
+  const double rate = cell.control.rate;
   MotionClient client(o, runtime::resolve_partition(o.service, cell_name), rate);
   dds::OwnedSample<cdpr_MotionStatus> status;
 
@@ -306,7 +301,7 @@ void setup(CLI::App& cmd) {
                  "load | start | pause | resume | abort | home | move-to | status | wait | teleop-on | teleop-off")
       ->required();
   cmd.add_option("argument", options->argument, "load: FILE or built-in name; move-to: x,y,z,roll,pitch,yaw [m, deg]");
-  cmd.add_option("--cell", options->service.cell_file, "cell file or reference cell name (partition = its name)");
+  cmd.add_option("--cell", options->service.cell_file, kLiveCellHelp);
   cmd.add_option("--domain", options->service.domain_id, "DDS domain id (default: env CDPR_DOMAIN, else 0)")
       ->check(CLI::Range(0U, dds::kMaxDomainId));
   cmd.add_option("--partition", options->service.partition, "DDS partition (default: the cell name)");

@@ -2,7 +2,8 @@
 //   cdpr safety estop [--category sto|ss1] [--reason TEXT] [--operator NAME]
 //   cdpr safety reset --operator NAME
 //   cdpr safety status [--json]
-// Common: --cell NAME|FILE (partition and rate; default romp) --domain N --partition NAME
+// Common: --cell NAME|FILE --domain N --partition NAME (live_cell.hpp: the convention of every
+// subcommand that talks to a running cell)
 //         --timeout-ms N (default 5000) --json
 // estop / reset write a SafetyRequest, wait (bounded) for cdpr-safety's answer (ServiceStatus
 // message "request <id> ...") and the SafetyState that follows, print the state and the causes.
@@ -28,6 +29,7 @@
 #include "cdpr/runtime/service/monotonic_clock.hpp"
 #include "cdpr/safety/safety_cause.hpp"
 #include "cli_support.hpp"
+#include "live_cell.hpp"
 #include "command_registry.hpp"
 
 namespace cdpr::tools {
@@ -37,7 +39,7 @@ namespace dds = runtime::dds;
 using Clock = std::chrono::steady_clock;
 
 struct SafetyCliOptions {
-  std::string cell = "romp";
+  std::string cell;  // empty: live_cell.hpp
   std::optional<std::uint32_t> domain;
   std::string partition;
   int timeout_ms = 5000;
@@ -194,7 +196,7 @@ void run(Action action, const SafetyCliOptions& o) {
   std::string partition = o.partition;
   double rate = 500.0;
   {
-    const CellModel cell = load_cell_argument(o.cell);
+    const CellModel cell = load_cell_argument(resolve_live_cell(o.cell, o.partition, o.domain).cell);
     if (partition.empty()) partition = cell.name;
     rate = cell.control.rate;
   }
@@ -260,7 +262,7 @@ void run(Action action, const SafetyCliOptions& o) {
 }
 
 void add_common(CLI::App& sub, SafetyCliOptions& o) {
-  sub.add_option("--cell", o.cell, "cell file or reference cell name (partition and rate; default romp)");
+  sub.add_option("--cell", o.cell, kLiveCellHelp);
   sub.add_option("--domain", o.domain, "DDS domain id (default: CDPR_DOMAIN, else 0)");
   sub.add_option("--partition", o.partition, "DDS partition (default: the cell name)");
   sub.add_option("--timeout-ms", o.timeout_ms, "[ms] longest wait for cdpr-safety (default 5000)");

@@ -1,5 +1,6 @@
 // cdpr service-status NAME: the health probe of a service (compose health checks, scripts).
-//   cdpr service-status NAME [--domain N] [--partition P] [--timeout S] [--json]
+//   cdpr service-status NAME [--cell NAME|FILE] [--domain N] [--partition P] [--timeout S] [--json]
+// (--cell, --partition, --domain: live_cell.hpp)
 // Waits (bounded) for the ServiceStatus of NAME in the domain and partition (transient-local: the
 // last one is delivered at once) and prints its state. Exit codes: 0 READY or ACTIVE, 1 another
 // state or none within the timeout (the state seen, or "no ServiceStatus", is printed), 2 bad usage.
@@ -17,6 +18,7 @@
 #include "cdpr/runtime/dds/reader.hpp"
 #include "cdpr/runtime/dds/subscriber.hpp"
 #include "cli_support.hpp"
+#include "live_cell.hpp"
 #include "command_registry.hpp"
 
 namespace cdpr::tools {
@@ -26,6 +28,7 @@ namespace dds = runtime::dds;
 
 struct StatusOptions {
   std::string name;
+  std::string cell;
   std::optional<std::uint32_t> domain;
   std::string partition;
   double timeout_s = 3.0;
@@ -45,9 +48,11 @@ const char* state_name(int state) {
 }
 
 void run(const StatusOptions& options) {
+  std::string partition = options.partition;
+  if (partition.empty()) partition = load_cell_argument(resolve_live_cell(options.cell, partition, options.domain).cell).name;
   const dds::DomainConfig domain = dds::resolve_domain_config(options.domain);
   dds::Participant participant(domain, "service-status");
-  dds::Subscriber subscriber(participant, options.partition);
+  dds::Subscriber subscriber(participant, partition);
   dds::Reader<cdpr_ServiceStatus> reader(subscriber, dds::qos_for(dds::TopicKind::service_status, 500.0));
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(options.timeout_s));
@@ -81,7 +86,7 @@ void run(const StatusOptions& options) {
                 static_cast<unsigned long long>(last_cycle), message.empty() ? "" : ": ", message.c_str());
   } else {
     std::printf("%s: no ServiceStatus within %.1f s (domain %u, partition '%s')\n", options.name.c_str(),
-                options.timeout_s, domain.domain_id, options.partition.c_str());
+                options.timeout_s, domain.domain_id, partition.c_str());
   }
   if (!healthy) throw CommandFailure(options.name + " is not healthy", 1);
 }
@@ -90,7 +95,8 @@ void setup(CLI::App& cmd) {
   auto options = std::make_shared<StatusOptions>();
   cmd.add_option("name", options->name, "service name (sim, control, trajectory, estimation, safety, gateway)")->required();
   cmd.add_option("--domain", options->domain, "DDS domain id (default: $CDPR_DOMAIN, else 0)");
-  cmd.add_option("--partition", options->partition, "DDS partition (the cell name)")->required();
+  cmd.add_option("--cell", options->cell, kLiveCellHelp);
+  cmd.add_option("--partition", options->partition, "DDS partition (default: the cell name)");
   cmd.add_option("--timeout", options->timeout_s, "[s] longest wait")->check(CLI::PositiveNumber)->capture_default_str();
   cmd.add_flag("--json", options->json, "one JSON object");
   cmd.callback([options] { run(*options); });

@@ -40,6 +40,7 @@
 
 #include <gtest/gtest.h>
 #include <netinet/in.h>
+#include <signal.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -749,6 +750,28 @@ TEST_F(HmiE2e, EmergencyStopButtonStopsTheCellAndShowsTheCause) {
   }
   EXPECT_TRUE(found) << "the HMI causes " << shown.dump() << " do not include the SafetyState causes " << json(dds_causes).dump();
   EXPECT_TRUE(estop_shown) << "the HMI does not show \"" << estop_cause << "\": " << shown.dump();
+}
+
+// A killed service (the launcher's interactive run restarts it): the Safety panel names it, with
+// the time the cause began, the stop type and what is needed to resume, readable at 1366x768 and
+// 1920x1080 (after the e-stop test: the cell is stopped already, the new cause joins the list).
+TEST_F(HmiE2e, AKilledServiceIsNamedReadablyInTheSafetyPanel) {
+  TestSummary summary;
+  const int estimation = find_process("cdpr-estimation", cell_->env.partition());
+  ASSERT_GT(estimation, 0) << "no cdpr-estimation of this cell";
+  ASSERT_EQ(::kill(estimation, SIGKILL), 0);
+  const StepRun run = run_step("cause", cell_->operator_token, {"--expect-cause", "The estimation service"});
+  summary["browser"] = run.result;
+  ASSERT_FALSE(run.result.is_null()) << "the browser step printed no result: " << run.describe();
+  EXPECT_EQ(run.exit_code, 0) << "problems: " << problems(run).dump() << "\n" << run.describe();
+  // The launcher brought the service back (interactive run).
+  bool back = false;
+  for (int i = 0; i < 300 && !back; ++i) {
+    const int now = find_process("cdpr-estimation", cell_->env.partition());
+    back = now > 0 && now != estimation;
+    if (!back) std::this_thread::sleep_for(100ms);
+  }
+  EXPECT_TRUE(back) << "cdpr-estimation was not restarted";
 }
 
 }  // namespace

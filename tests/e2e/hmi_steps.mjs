@@ -15,7 +15,10 @@
 //               ended (MotionStatus IDLE) and the displayed pose still for --after-ms (at most
 //               --stop-timeout-ms after the release), then releases the stick
 //   estop       waits until the HMI shows the cell ready, clicks the e-stop, waits for the safety
-//               panel to show a stop and its causes
+//               panel to show a stop and its causes; the e-stop cause readable at 1366x768 and
+//               1920x1080 (see causeLayout)
+//   cause       waits until the safety panel lists a cause containing --expect-cause, then checks
+//               it is readable at both sizes (a killed service: tests/e2e/hmi_e2e_test.cpp)
 //   gcode-error puts the text of --gcode into the editor, "Send edited", waits for the error line
 //   viewer      (viewer token) every operator control disabled, read-only note, e-stop enabled;
 //               then tries the dead-man + joystick anyway (the test checks nothing moves)
@@ -34,10 +37,10 @@ const { launchBrowser, newHmiPage, nonBackgroundPixels, waitForConnected, dragJo
 );
 
 const LEVEL_COLOURS = { ok: [0x2e, 0xcc, 0x71], near: [0xff, 0xb0, 0x00], limit: [0xff, 0x3b, 0x30] };
-const STEPS = new Set(["render", "joystick", "estop", "gcode-error", "viewer"]);
+const STEPS = new Set(["render", "joystick", "estop", "gcode-error", "viewer", "cause"]);
 
 function parseArgs(argv) {
-  const options = { holdMs: 3000, afterMs: 500, stopTimeoutMs: 20_000, timeoutMs: 90_000, gcode: null, url: null, screenshots: null };
+  const options = { holdMs: 3000, afterMs: 500, stopTimeoutMs: 20_000, timeoutMs: 90_000, gcode: null, url: null, screenshots: null, expectCause: null };
   const positional = [];
   for (let i = 0; i < argv.length; ++i) {
     const arg = argv[i];
@@ -52,12 +55,14 @@ function parseArgs(argv) {
     else if (arg === "--after-ms") options.afterMs = Number(next());
     else if (arg === "--stop-timeout-ms") options.stopTimeoutMs = Number(next());
     else if (arg === "--timeout-ms") options.timeoutMs = Number(next());
+    else if (arg === "--expect-cause") options.expectCause = next();
     else if (arg.startsWith("--")) throw new Error(`unknown option ${arg}`);
     else positional.push(arg);
   }
   if (positional.length !== 1 || !STEPS.has(positional[0])) throw new Error(`expected one STEP of ${[...STEPS].join(", ")}`);
   if (!options.url || !options.screenshots) throw new Error("--url and --screenshots are required");
   if (positional[0] === "gcode-error" && !options.gcode) throw new Error("gcode-error needs --gcode FILE");
+  if (positional[0] === "cause" && !options.expectCause) throw new Error("cause needs --expect-cause TEXT");
   options.step = positional[0];
   return options;
 }
@@ -326,8 +331,88 @@ async function stepEstop(page, result) {
   result.category = await text(page, "safety-category");
   result.causes = await page.locator(`${testId("safety-causes")} li:not(.none)`).allTextContents();
   result.screenshot = await shot(page, "04-estop");
+  result.layout = await causeLayout(page, "Operator e-stop pressed by", problems, "04-estop");
   if (!shown) problems.push(`the safety panel did not show a stop (data-state ${result.safety_state}, text "${result.safety_text}")`);
   if (result.causes.length === 0) problems.push("the safety panel lists no cause after the e-stop");
+  return problems;
+}
+
+// The cause containing `expected` at the two screens an operator has (a 1366x768 laptop, a
+// 1920x1080 panel PC): its text inside the viewport without scrolling, inside the safety panel's
+// box, not under the e-stop, with the time it began, and the stop type and what is needed to resume
+// shown too. Returns the figures per size and pushes what is wrong onto `problems`.
+async function causeLayout(page, expected, problems, shotName) {
+  const sizes = {};
+  for (const [width, height] of [[1366, 768], [1920, 1080]]) {
+    await page.setViewportSize({ width, height });
+    await page.waitForTimeout(600);  // layout and a render of the panel
+    const r = await page.evaluate((expected) => {
+      const q = (id) => document.querySelector(`[data-testid="${id}"]`);
+      const box = (e) => {
+        const b = e.getBoundingClientRect();
+        return { left: b.left, top: b.top, right: b.right, bottom: b.bottom };
+      };
+      const items = [...document.querySelectorAll('[data-testid="safety-causes"] li')];
+      const li = items.find((e) => e.textContent.includes(expected));
+      if (!li) return { found: false, texts: items.map((e) => e.textContent) };
+      const textElement = li.querySelector(".cause-text") ?? li;
+      const t = box(textElement);
+      const panel = box(q("safety-panel"));
+      const estop = box(q("estop"));
+      const inside = (a, o) => a.left >= o.left - 0.5 && a.right <= o.right + 0.5 && a.top >= o.top - 0.5 && a.bottom <= o.bottom + 0.5;
+      const overlap = (a, o) => !(a.right <= o.left || a.left >= o.right || a.bottom <= o.top || a.top >= o.bottom);
+      const resume = q("safety-resume");
+      return {
+        found: true,
+        text: textElement.textContent,
+        meta: li.querySelector(".cause-meta")?.textContent ?? "",
+        box: t,
+        in_viewport: t.left >= 0 && t.top >= 0 && t.right <= window.innerWidth && t.bottom <= window.innerHeight,
+        in_panel: inside(t, panel),
+        under_estop: overlap(t, estop),
+        clipped: textElement.scrollWidth > textElement.clientWidth + 1 || textElement.scrollHeight > textElement.clientHeight + 1,
+        category: q("safety-category")?.textContent ?? "",
+        category_in_viewport: (() => {
+          const c = box(q("safety-category"));
+          return c.bottom <= window.innerHeight && c.top >= 0 && !overlap(c, estop);
+        })(),
+        resume: resume?.textContent ?? "",
+        resume_in_viewport: resume ? box(resume).bottom <= window.innerHeight && box(resume).top >= 0 : false,
+      };
+    }, expected);
+    const size = `${width}x${height}`;
+    r.screenshot = await shot(page, `${shotName}-${size}`);
+    sizes[size] = r;
+    if (!r.found) {
+      problems.push(`${size}: no cause containing "${expected}" in the safety panel (${JSON.stringify(r.texts)})`);
+      continue;
+    }
+    if (!r.in_viewport) problems.push(`${size}: the cause "${r.text}" is outside the viewport (${JSON.stringify(r.box)})`);
+    if (!r.in_panel) problems.push(`${size}: the cause "${r.text}" overflows the safety panel`);
+    if (r.under_estop) problems.push(`${size}: the cause "${r.text}" lies under the e-stop button`);
+    if (r.clipped) problems.push(`${size}: the cause "${r.text}" is clipped`);
+    if (!r.meta.includes("since")) problems.push(`${size}: the cause does not say when it began ("${r.meta}")`);
+    if (!r.category || !r.category_in_viewport) problems.push(`${size}: the stop type is not readable ("${r.category}")`);
+    if (!r.resume || !r.resume_in_viewport) problems.push(`${size}: what is needed to resume is not shown ("${r.resume}")`);
+  }
+  return sizes;
+}
+
+async function stepCause(page, result) {
+  await waitForCellData(page);
+  const problems = [];
+  const listed = await page
+    .waitForFunction(
+      ([sel, expected]) => [...document.querySelectorAll(`${sel} li`)].some((e) => e.textContent.includes(expected)),
+      [testId("safety-causes"), options.expectCause],
+      { timeout: options.timeoutMs },
+    )
+    .then(() => true)
+    .catch(() => false);
+  emit("cause_shown", { shown: listed });
+  result.causes = await page.locator(`${testId("safety-causes")} li:not(.none)`).allTextContents();
+  result.layout = await causeLayout(page, options.expectCause, problems, "05-cause");
+  if (!listed) problems.push(`the safety panel never listed a cause containing "${options.expectCause}"`);
   return problems;
 }
 
@@ -401,7 +486,7 @@ let problems = [];
 const browser = await launchBrowser();
 try {
   const page = await openHmi(browser);
-  const run = { render: stepRender, joystick: stepJoystick, estop: stepEstop, "gcode-error": stepGcodeError, viewer: stepViewer }[options.step];
+  const run = { render: stepRender, joystick: stepJoystick, estop: stepEstop, "gcode-error": stepGcodeError, viewer: stepViewer, cause: stepCause }[options.step];
   problems = await run(page, result);
   result.hmi_errors = page.hmiErrors;
   result.messages = await text(page, "messages");

@@ -46,6 +46,11 @@
 namespace cdpr::integration {
 namespace {
 
+// The sim waits for the test's setpoint player like for cdpr-trajectory (--lockstep-follow
+// setpoint), long enough that a descheduled player thread on a loaded machine never makes it step
+// on with a stale setpoint: the player cannot lag, and a lag fails the test.
+constexpr const char* kPlayerFollowTimeoutMs = "10000";
+
 using namespace std::chrono_literals;
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 constexpr double kGravity = 9.81;  // [m/s^2]
@@ -338,7 +343,8 @@ TEST_P(ClosedLoopRomp, FollowsTheTestTrajectory) {
                                 .load = c.load,
                                 .start_pose = kRompStart,
                                 .start_motors = "rigid",
-                                .extra = {"--empty-stands", "--lockstep-follow", pc3 ? "setpoint,payload" : "setpoint"}}));
+                                .extra = {"--empty-stands", "--lockstep-follow", pc3 ? "setpoint,payload" : "setpoint",
+                                          "--lockstep-follow-timeout-ms", kPlayerFollowTimeoutMs}}));
   group.start(env.service("control", {"--architecture", c.architecture, "--controller", c.controller}));
   const auto ready = group.wait_ready({"sim", "control"}, kReadyTimeout);
   ASSERT_TRUE(ready) << ready.message;
@@ -371,10 +377,8 @@ TEST_P(ClosedLoopRomp, FollowsTheTestTrajectory) {
   summarize(summary, recorder);
   summary["player_realtime"] = player.realtime();
   summary["player_late_cycles"] = player.late_cycles();
-  if (player.late_cycles() > 0) {
-    GTEST_SKIP() << "the setpoint player lagged behind the lockstep sim (" << player.late_cycles()
-                 << " cycles with a stale setpoint: cdpr-control held): machine overloaded, run invalid";
-  }
+  // The player is a lockstep follower the sim waits for (kPlayerFollow): it cannot lag.
+  ASSERT_EQ(player.late_cycles(), 0u) << "cycles with a stale setpoint: the sim stepped on without the player";
 
   EXPECT_EQ(recorder.truth_gaps, 0U);
   EXPECT_FALSE(any(recorder.slack)) << "tension min " << recorder.tension_min.transpose();
@@ -484,7 +488,7 @@ TEST(ClosedLoopRowc, Tc2SotdaKeepsTheTensionsInsideTheBoundsAlongTheTestLineWith
 
   TestEnvironment env("rowc");
   launch::ProcessGroup group(env.group_options());
-  group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 500, .extra = {"--lockstep-follow", "setpoint"}}));
+  group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 500, .extra = {"--lockstep-follow", "setpoint", "--lockstep-follow-timeout-ms", kPlayerFollowTimeoutMs}}));
   group.start(env.service("control", {"--architecture", "TC2", "--tda", "sotda", "--nu", "0.9"}));
   const auto ready = group.wait_ready({"sim", "control"}, kReadyTimeout);
   ASSERT_TRUE(ready) << ready.message;
@@ -500,10 +504,8 @@ TEST(ClosedLoopRowc, Tc2SotdaKeepsTheTensionsInsideTheBoundsAlongTheTestLineWith
   summarize(summary, recorder);
   summary["player_realtime"] = player.realtime();
   summary["player_late_cycles"] = player.late_cycles();
-  if (player.late_cycles() > 0) {
-    GTEST_SKIP() << "the setpoint player lagged behind the lockstep sim (" << player.late_cycles()
-                 << " cycles with a stale setpoint: cdpr-control held): machine overloaded, run invalid";
-  }
+  // The player is a lockstep follower the sim waits for (kPlayerFollow): it cannot lag.
+  ASSERT_EQ(player.late_cycles(), 0u) << "cycles with a stale setpoint: the sim stepped on without the player";
   summary["jet_commands"] = player.jet_commands();
   summary["program_seconds"] = program.duration();
 
@@ -542,7 +544,7 @@ struct JetRun {
   const SetpointProgram program = plan_program({.program = "rowc-test-line", .cell = "rowc"});
   TestEnvironment env("rowc");
   launch::ProcessGroup group(env.group_options());
-  group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 500, .extra = {"--lockstep-follow", "setpoint"}}));
+  group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 500, .extra = {"--lockstep-follow", "setpoint", "--lockstep-follow-timeout-ms", kPlayerFollowTimeoutMs}}));
   group.start(env.service("control", {"--architecture", "TC2", "--tda", "sotda", "--nu", std::to_string(nu)}));
   const auto ready = group.wait_ready({"sim", "control"}, kReadyTimeout);
   if (!ready) return ::testing::AssertionFailure() << ready.message;

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <csignal>
+#include <thread>
 #include <nlohmann/json.hpp>
 
 #include "cdpr/integration/launcher_process.hpp"
@@ -153,6 +154,21 @@ TEST(Launcher, PlanListsTheServicesInStartOrder) {
   std::vector<std::string> names;
   for (const auto& service : plan["services"]) names.push_back(service["name"]);
   EXPECT_EQ(names, (std::vector<std::string>{"sim", "safety", "estimation", "control", "trajectory", "gateway"}));
+  // Paced by default (deploy/run): the sim follows every service like lockstep, on the wall clock.
+  for (const auto& service : plan["services"]) {
+    const auto arguments = service["arguments"].get<std::vector<std::string>>();
+    const auto has = [&](const std::string& flag, const std::string& value) {
+      const auto at = std::find(arguments.begin(), arguments.end(), flag);
+      return at != arguments.end() && at + 1 != arguments.end() && *(at + 1) == value;
+    };
+    if (service["name"] == "sim") {
+      EXPECT_TRUE(has("--mode", "paced"));
+      EXPECT_TRUE(has("--lockstep-follow", "setpoint,safety,payload"));
+    }
+    if (service["name"] == "safety") {
+      EXPECT_TRUE(has("--heartbeat-cycles", "1"));
+    }
+  }
 
   // Lockstep: the sim follows trajectory, safety and estimation; safety publishes every cycle.
   group.start([&] {
@@ -228,6 +244,38 @@ TEST(Launcher, PlanListsTheServicesInStartOrder) {
   ASSERT_NE(flag, control_arguments.end());
   ASSERT_NE(flag + 1, control_arguments.end());
   EXPECT_EQ(*(flag + 1), "estimate");
+}
+
+TEST(Launcher, AnExperimentEndsOnALostServiceOnlyOnceSafetyHasNamedIt) {
+  TestEnvironment env("romp");
+  TestSummary summary;
+  const fs::path run_dir = env.log_directory() / "run";
+  const fs::path report_path = run_dir / "report.json";
+  launch::ProcessGroup group(env.group_options());
+  group.start(launcher_process(env, {"--lockstep", "--headless", "--program", "romp-test-trajectory", "--run-dir",
+                                     run_dir.string(), "--report", report_path.string()}));
+  const auto ready = group.wait_ready({"launcher"}, 120s);
+  ASSERT_TRUE(ready) << ready.message;
+  std::this_thread::sleep_for(3s);  // the program runs
+  const int control = find_process("cdpr-control", env.partition());
+  ASSERT_GT(control, 0);
+  ASSERT_EQ(::kill(control, SIGKILL), 0);
+  const auto status = group.wait_exit("launcher", 120s);
+  ASSERT_TRUE(status.has_value());
+  EXPECT_EQ(exit_code(status), 1) << group.stderr_tail("launcher", 30);
+  ASSERT_TRUE(fs::exists(report_path)) << group.stderr_tail("launcher", 30);
+  const nlohmann::json report = nlohmann::json::parse(read_text(report_path));
+  summary["end_reason"] = report["end_reason"];
+  const std::string end_reason = report["end_reason"].get<std::string>();
+  EXPECT_NE(end_reason.find("service control ended (killed by signal 9)"), std::string::npos) << end_reason;
+  EXPECT_NE(end_reason.find("safety: The control service"), std::string::npos) << end_reason;
+  bool named = false;
+  for (const auto& event : report["safety_events"]) {
+    if (event["text"].get<std::string>().find("The control service") != std::string::npos) named = true;
+  }
+  EXPECT_TRUE(named) << report["safety_events"].dump(2);
+  EXPECT_FALSE(report["completed"].get<bool>());
+  EXPECT_TRUE(processes_mentioning(env.partition()).empty());
 }
 
 TEST(Launcher, CtrlCStopsAnInteractiveRunWithNothingLeftBehind) {

@@ -268,18 +268,13 @@ TEST(SecuredCell, HoldsThePlatformAndRefusesOutsiders) {
 
   // 7. Physics: the platform held within 5 mm of its start through every window, and the motors
   //    kept the torques of the hold while the outsider injected (torque 0 / enable false would
-  //    have changed them by 100 % or braked). Holding is the control service's job: if the
-  //    platform drifts although no outsider matched the drives (asserted above), the control
-  //    service does not hold in this tree (compare: CDPR_SECURITY_BASELINE=1, ControlLoop.*), so
-  //    the torque comparison means nothing and the test ends SKIPPED after the security checks.
+  //    have changed them by 100 % or braked). A drift fails: the secured cell must hold like the
+  //    plain one (ControlLoop.*).
   const double worst = std::max({hold.max_excursion, during.max_excursion, intruding.max_excursion, after.max_excursion});
   summary["hold_verified"] = worst < 0.005;
-  if (worst >= 0.005) {
-    GTEST_SKIP() << "security checks done; hold and torque checks not made: the control service did not hold the platform "
-                 << "(max excursion " << worst << " m; hold " << hold.max_excursion << ", inject " << during.max_excursion
-                 << ", intruder " << intruding.max_excursion << ", after " << after.max_excursion << " m; start "
-                 << observer.start().transpose() << ")";
-  }
+  ASSERT_LT(worst, 0.005) << "[m] the secured cell did not hold the platform (hold " << hold.max_excursion
+                          << ", inject " << during.max_excursion << ", intruder " << intruding.max_excursion << ", after "
+                          << after.max_excursion << " m; start " << observer.start().transpose() << ")";
   double largest = 0.0;
   for (std::size_t i = 0; i < 8; ++i) {
     EXPECT_GT(std::abs(hold.mean_torque(i)), 0.05) << "motor " << i << ": holding torque expected";

@@ -1,24 +1,36 @@
 #!/usr/bin/env bash
-# Soak test: the ROWC cleaning raster (deploy/programs/rowc-cleaning.ngc) in realtime, started again
-# each time it completes, for SECONDS of drive time with the recorder on (small disk budget so that
-# rotation and deletion happen). Checks:
-#   - the run ends by its duration (no safety stop, no service lost);
+# Soak test: a cell's program started again each time it completes, for SECONDS of drive time with
+# the recorder on (small disk budget so that rotation and deletion happen). Checks:
+#   - the run ends by its duration (no safety stop, no service lost, no restart);
+#   - no slack on any cable, and with CDPR_SOAK_TENSION_BOUNDS=1 every tension (truth) within the
+#     cell file's [tension.min_n, tension.max_n] over the run (ROWC);
 #   - no memory growth: every service's RSS at the end is within max(4 MiB, 5 %) of its RSS after
 #     the warm-up (60 s, or a tenth of a short run);
-#   - no slipped drive cycles (cdpr-sim's realtime clock), compute overruns (cycles whose compute
-#     time exceeded the period, from ServiceStatus) below 0.1 % of the cycles of every service;
+#   - realtime pacing only: no slipped drive cycles (cdpr-sim's strict clock), compute overruns
+#     (cycles whose compute time exceeded the period, from ServiceStatus) below 0.1 % of the cycles
+#     of every service; paced pacing (the default of deploy/run) waits out the machine's stalls,
+#     whose count and longest duration are printed;
 #   - the recordings never exceed their budget (+ one file being written).
 # With TIMER_JITTER (tests/latency/timer_jitter) it runs beside the cell at the simulator's priority
 # and the summary says how late this machine woke a waiting thread meanwhile: a machine that stalls
-# threads longer than the 10 ms DriveCommand deadline cannot hold it, whatever the services do.
-# Usage: soak_test.sh CDPR_LAUNCH WORK_DIR [SECONDS [TIMER_JITTER]]   (CDPR_SOAK_SECONDS overrides SECONDS;
-#        CDPR_SOAK_RT_PRIORITY, default 50, is the --rt-priority of the cell, 0 for normal scheduling)
+# threads longer than the 10 ms DriveCommand deadline cannot hold strict realtime, whatever the
+# services do.
+# Usage: soak_test.sh CDPR_LAUNCH WORK_DIR [SECONDS [TIMER_JITTER]]   (CDPR_SOAK_SECONDS overrides SECONDS)
+# Environment: CDPR_SOAK_CELL (rowc), CDPR_SOAK_PROGRAM (rowc-cleaning), CDPR_SOAK_LOAD (none),
+#   CDPR_SOAK_PACING (realtime | paced; default realtime), CDPR_SOAK_RT_PRIORITY (realtime: the
+#   --rt-priority of the cell, default 50, 0 for normal scheduling), CDPR_SOAK_TENSION_BOUNDS (0/1).
 set -euo pipefail
 launch=$1
 work=$2
 seconds=${CDPR_SOAK_SECONDS:-${3:-600}}
 timer_jitter=${4:-}
 rt_priority=${CDPR_SOAK_RT_PRIORITY:-50}   # SCHED_FIFO of the loop services (0: normal scheduling)
+cell=${CDPR_SOAK_CELL:-rowc}
+program=${CDPR_SOAK_PROGRAM:-rowc-cleaning}
+load=${CDPR_SOAK_LOAD:-}
+pacing=${CDPR_SOAK_PACING:-realtime}
+tension_bounds=${CDPR_SOAK_TENSION_BOUNDS:-0}
+cell_file="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)/deploy/cells/$cell.textproto"
 budget_mb=64
 file_mb=16
 
@@ -29,10 +41,11 @@ domain=$((150 + $$ % 80))
 partition="soak-$$"
 samples="$run_dir/rss.tsv"
 
-echo "soak: ROWC cleaning raster, realtime, ${seconds} s, recorder budget ${budget_mb} MiB, run dir $run_dir"
-rt_option=()
-((rt_priority > 0)) && rt_option=(--rt-priority "$rt_priority")
-"$launch" rowc --realtime "${rt_option[@]}" --headless --program rowc-cleaning --repeat --duration "$seconds" \
+echo "soak: $cell $program${load:+ with $load}, $pacing, ${seconds} s, recorder budget ${budget_mb} MiB, run dir $run_dir"
+options=(--"$pacing")
+[[ "$pacing" == realtime ]] && ((rt_priority > 0)) && options+=(--rt-priority "$rt_priority")
+[[ -n "$load" ]] && options+=(--load "$load")
+"$launch" "$cell" "${options[@]}" --headless --program "$program" --repeat --duration "$seconds" \
   --record --record-max-total-mb "$budget_mb" --record-max-file-mb "$file_mb" \
   --run-dir "$run_dir" --report "$run_dir/report.json" --domain "$domain" --partition "$partition" \
   >"$run_dir/launcher.out" 2>&1 &
@@ -100,9 +113,10 @@ fi
 echo "soak: launcher exit status $status"
 tail -n 3 "$run_dir/launcher.out"
 
-python3 - "$run_dir" "$samples" "$max_disk" "$budget_mb" "$file_mb" "$status" <<'EOF'
+python3 - "$run_dir" "$samples" "$max_disk" "$budget_mb" "$file_mb" "$status" "$pacing" "$tension_bounds" "$cell_file" <<'EOF'
 import json, re, sys, glob, os
 run_dir, samples, max_disk, budget_mb, file_mb, status = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5]), int(sys.argv[6])
+pacing, tension_bounds, cell_file = sys.argv[7], sys.argv[8] == "1", sys.argv[9]
 failures = []
 report = json.load(open(os.path.join(run_dir, "report.json")))
 print(f"soak: end reason '{report['end_reason']}', drive time {report['drive_time_s']:.1f} s, "
@@ -119,6 +133,23 @@ for e in events:
         failures.append(f"safety event at {e['time_s']:.2f} s: {e['text']}")
 if not normal_seen:
     failures.append("the cell never reached NORMAL")
+# Cables: no slack; within the cell's tension bounds where asked (report: truth over the window).
+tensions = report["tension_n"]
+print(f"soak: tensions {min(tensions['min']):.1f} .. {max(tensions['max']):.1f} N, slack {tensions['any_slack']}, "
+      f"window {report.get('window_cycles', 0)} cycles")
+if tensions["any_slack"]:
+    failures.append("a cable went slack")
+if tension_bounds:
+    text = open(cell_file).read()
+    block = re.search(r"^tension \{(.*?)^\}", text, re.S | re.M).group(1)
+    t_min = float(re.search(r"min_n:\s*([0-9.]+)", block).group(1))
+    t_max = float(re.search(r"max_n:\s*([0-9.]+)", block).group(1))
+    if min(tensions["min"]) < t_min or max(tensions["max"]) > t_max:
+        failures.append(f"tensions {min(tensions['min']):.1f} .. {max(tensions['max']):.1f} N outside [{t_min}, {t_max}] N")
+pace = report.get("pacing", {})
+if pace:
+    print(f"soak: pacing: recent real-time factor {pace['recent_realtime_factor']:.3f}, {pace['stalls']} stalls waited out, "
+          f"longest {pace['longest_stall_ms']:.1f} ms")
 # Deadlines: slipped drive cycles (sim log) and compute overruns (ServiceStatus).
 sim_log = open(os.path.join(run_dir, "sim.stderr.log")).read()
 m = re.findall(r"(\d+) slipped cycles", sim_log)
@@ -126,7 +157,7 @@ slipped = int(m[-1]) if m else None
 print(f"soak: slipped drive cycles {slipped}")
 if slipped is None:
     failures.append("cdpr-sim's final line (slipped cycles) is missing")
-elif slipped != 0:
+elif slipped != 0 and pacing == "realtime":
     failures.append(f"{slipped} drive cycles slipped")
 for name, f in sorted(report["services"].items()):
     if f["cycles"] == 0:
@@ -134,7 +165,7 @@ for name, f in sorted(report["services"].items()):
     share = f["missed_deadlines"] / f["cycles"]
     print(f"soak: {name:11s} cycles {f['cycles']:7d}  overruns {f['missed_deadlines']:4d} ({100*share:.3f} %)  "
           f"compute p50 {f['compute_p50_us']:7.1f} us  p99 {f['compute_p99_us']:7.1f} us  max {f['compute_max_us']:8.1f} us  starts {f['starts']}")
-    if share > 0.001:
+    if share > 0.001 and pacing == "realtime":
         failures.append(f"{name}: {f['missed_deadlines']} of {f['cycles']} cycles over the period (> 0.1 %)")
     if f["starts"] != 1:
         failures.append(f"{name}: {f['starts']} processes seen (a restart)")

@@ -106,6 +106,8 @@ struct DdsCellBridge::Impl {
   dds::Reader<cdpr_IoState> io_reader;
   dds::Reader<cdpr_SimTruth> truth_reader;
   dds::Reader<cdpr_PartEvent> part_reader;
+  dds::Reader<cdpr_ServiceStatus> service_status_reader;  // the simulated drives' pacing figures
+  std::array<dds::OwnedSample<cdpr_ServiceStatus>, 16> service_statuses;
   dds::Writer<cdpr_MotionRequest> motion_writer;
   dds::Writer<cdpr_TeleopCommand> teleop_writer;
   dds::Writer<cdpr_IoCommand> io_writer;
@@ -191,6 +193,7 @@ DdsCellBridge::Impl::Impl(DdsBridgeOptions opts)
       io_reader(host.make_reader<cdpr_IoState>()),
       truth_reader(host.make_reader<cdpr_SimTruth>()),
       part_reader(host.make_reader<cdpr_PartEvent>()),
+      service_status_reader(host.make_reader<cdpr_ServiceStatus>()),
       motion_writer(host.make_writer<cdpr_MotionRequest>()),
       teleop_writer(host.make_writer<cdpr_TeleopCommand>()),
       io_writer(host.make_writer<cdpr_IoCommand>()),
@@ -279,6 +282,16 @@ void DdsCellBridge::Impl::take_inputs() {
     check_teleop_answer(*motion_sample);
   }
   inputs.motion = have_motion ? motion_sample.get() : nullptr;
+  const auto statuses = service_status_reader.take_all(std::span(service_statuses));
+  for (std::size_t i = 0; i < statuses.count; ++i) {
+    const cdpr_ServiceStatus& status = *service_statuses[i];
+    if (dds::view(status.name) != "sim" || status.realtime_factor <= 0.0) continue;
+    hmi::Pacing pacing;
+    pacing.set_realtime_factor(status.realtime_factor);
+    pacing.set_longest_stall_ms(static_cast<double>(status.longest_stall_ns) * 1e-6);
+    pacing.set_stalls(status.stalls);
+    inputs.pacing = pacing;
+  }
   {
     const std::lock_guard lock(state_mutex);
     inputs.motion_target = motion_target;

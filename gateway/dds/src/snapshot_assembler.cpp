@@ -256,7 +256,15 @@ void SnapshotAssembler::assemble(const CellInputs& in, hmi::CellSnapshot& out) {
     for (std::uint32_t c = 0; c < in.safety->causes._length; ++c) {
       const cdpr_SafetyCause& cause = in.safety->causes._buffer[c];
       const bool has_text = cause.text != nullptr && cause.text[0] != '\0';
-      safety.add_causes(has_text ? std::string(cause.text) : std::string(cause_name(cause.code)));
+      const std::string text = has_text ? std::string(cause.text) : std::string(cause_name(cause.code));
+      safety.add_causes(text);
+      auto& detail = *safety.add_cause_details();
+      detail.set_text(text);
+      detail.set_category(stop_category_of(cause.category));
+      detail.set_cycle(cause.cycle);
+      detail.set_active(cause.active);
+      const std::int64_t now_stamp = in.drive ? in.drive->stamp_ns : in.safety->causes._buffer[c].stamp_ns;
+      detail.set_age_s(std::max<double>(0.0, static_cast<double>(now_stamp - cause.stamp_ns) * 1e-9));
     }
     safety.set_latched(in.safety->latched);
     safety.set_reset_allowed(in.safety->reset_allowed);
@@ -264,6 +272,8 @@ void SnapshotAssembler::assemble(const CellInputs& in, hmi::CellSnapshot& out) {
   } else {
     safety.set_state(hmi::SAFETY_STATE_UNKNOWN);
   }
+
+  if (in.pacing) *out.mutable_pacing() = *in.pacing;
 
   auto& motion = *out.mutable_motion();
   if (in.motion != nullptr) {

@@ -76,6 +76,23 @@ export interface SafetyStatus {
   latched: boolean;
   reset_allowed: boolean;
   seq: number;
+  cause_details?: SafetyCauseDetail[]; // the same causes, oldest first, with their details
+}
+
+/** One latched cause (hmi.proto SafetyCauseDetail). */
+export interface SafetyCauseDetail {
+  text: string;
+  category: StopCategory; // the stop this cause triggered
+  age_s: number; // [s] drive time since the cause was raised, at the snapshot
+  active: boolean; // the condition is still present
+  cycle: number;
+}
+
+/** The simulated drives' pacing (hmi.proto Pacing). */
+export interface Pacing {
+  realtime_factor: number; // drive time / wall time over the last 2 s
+  longest_stall_ms: number; // [ms]
+  stalls: number;
 }
 
 export type MotionStateKind =
@@ -141,6 +158,7 @@ export interface CellSnapshot {
   simulated: boolean;
   pose_source?: PoseSource; // what pose_estimate is (the setpoint stands in without an estimate)
   calibration?: CalibrationStatus | null; // the guided manual calibration run by the gateway
+  pacing?: Pacing | null; // the simulated drives' pacing (absent on real drives)
 }
 
 /** The guided manual calibration at the home stops (hmi.proto CalibrationStatus). */

@@ -1,7 +1,7 @@
 // Smaller panels: status bar, safety (e-stop, state, causes, reset), magnets and cell I/O, the part
 // traceability log, and the gateway's messages.
 import type { AppState } from "../app_state";
-import type { CalibrationCommand, IoCommand, MagnetCommand, SafetyCommand } from "../model/messages";
+import type { CalibrationCommand, IoCommand, MagnetCommand, SafetyCauseDetail, SafetyCommand, SafetyStatus } from "../model/messages";
 import { calibrationText, categoryColour, motionLabel, partEventLabel, safetyLabel, stopCategoryLabel } from "../model/labels";
 import { roleLabel } from "../model/roles";
 import { colourCss } from "../model/tension";
@@ -20,6 +20,7 @@ export class StatusBar {
   private readonly lease = h("span", { class: "pill", testid: "session-lease" }, "Control free");
   private readonly motion = h("span", { class: "pill", testid: "motion-state" }, "Motion state unknown");
   private readonly simulated = h("span", { class: "pill warn", testid: "simulated", hidden: true }, "SIMULATION");
+  private readonly pacing = h("span", { class: "pill", testid: "pacing", hidden: true });
   private readonly age = h("span", { class: "pill", testid: "data-age", hidden: true });
 
   constructor(state: AppState) {
@@ -30,6 +31,7 @@ export class StatusBar {
       h("span", { class: "brand" }, "CDPR"),
       this.cell,
       this.simulated,
+      this.pacing,
       this.connection,
       this.connectionDetail,
       h("span", { class: "spacer" }),
@@ -74,6 +76,17 @@ export class StatusBar {
   private renderSnapshot(): void {
     const s = this.state.snapshot;
     setHidden(this.simulated, !s?.simulated);
+    // The simulated drive clock against the wall clock: below 1 while the machine or a service stalls.
+    const pacing = s?.pacing;
+    setHidden(this.pacing, !pacing || !(pacing.realtime_factor > 0));
+    if (pacing && pacing.realtime_factor > 0) {
+      setText(this.pacing, `Real time ×${pacing.realtime_factor.toFixed(2)} · longest stall ${pacing.longest_stall_ms.toFixed(0)} ms`);
+      setTitle(
+        this.pacing,
+        `Simulated drives: drive time / wall time over the last 2 s; the cell waited out ${pacing.stalls} stalls, the longest ${pacing.longest_stall_ms.toFixed(1)} ms`,
+      );
+      setData(this.pacing, "tone", pacing.realtime_factor < 0.9 ? "warn" : "idle");
+    }
     setText(this.motion, motionLabel(s?.motion?.state));
     setData(this.motion, "state", s?.motion?.state ?? "MOTION_STATE_UNKNOWN");
     setData(this.motion, "tone", s?.motion?.state === "MOTION_STATE_ERROR" ? "alarm" : s?.motion?.state === "MOTION_STATE_IDLE" ? "idle" : "ok");
@@ -104,8 +117,14 @@ export class SafetyPanel {
   private readonly stateText = h("div", { class: "safety-state", testid: "safety-state" }, "Safety state unknown");
   private readonly category = h("div", { class: "safety-category", testid: "safety-category" });
   private readonly causes = h("ul", { class: "safety-causes", testid: "safety-causes" });
+  private readonly resume = h("p", { class: "safety-resume", testid: "safety-resume" });
   private readonly resetButton: HTMLButtonElement;
   private readonly resetNote = h("p", { class: "note", testid: "safety-reset-note" });
+  private readonly historyList = h("ol", { class: "safety-history", testid: "safety-history" });
+  private readonly historyBox = h("details", { class: "safety-history-box", testid: "safety-history-box" }, h("summary", {}, "Recent stops"), this.historyList);
+  /** The last stops seen by this page, newest first: when, which stop, the first cause. */
+  private readonly history: { atMs: number; category: string; cause: string }[] = [];
+  private lastStateKind = "";
   private readonly estopFeedback = h("div", { class: "estop-feedback", testid: "estop-feedback", role: "status" });
 
   constructor(state: AppState, send: (command: SafetyCommand) => boolean) {
@@ -131,12 +150,16 @@ export class SafetyPanel {
     this.element = h(
       "section",
       { class: "panel safety", testid: "safety-panel" },
+      // Keeps the text of the first lines clear of the e-stop floating over the panel's corner.
+      h("div", { class: "estop-space", "aria-hidden": "true" }),
       h("h2", {}, "Safety"),
       this.stateText,
       this.category,
       this.causes,
+      this.resume,
       this.resetButton,
       this.resetNote,
+      this.historyBox,
     );
     state.on("snapshot", () => this.render());
     state.on("session", () => this.render());
@@ -174,12 +197,27 @@ export class SafetyPanel {
     setData(this.stateText, "state", safety?.state ?? "SAFETY_STATE_UNKNOWN");
     const category = stopCategoryLabel(safety?.stop_category);
     setText(this.category, category ? `Stop type: ${category}${safety?.latched ? " · latched" : ""}` : "");
-    const causes = safety?.causes ?? [];
-    const causesKey = causes.join("\n");
+    // Causes with the time each began (wall clock of this page: now minus the cause's drive-time age).
+    const receivedMs = Date.now() - (performance.now() - this.state.snapshotTimeMs);
+    const details = causeDetails(safety);
+    const causesKey = details.map((d) => `${d.text}|${d.cycle}|${d.active}`).join("\n");
     if (this.causes.dataset.key !== causesKey) {
       this.causes.dataset.key = causesKey;
-      this.causes.replaceChildren(...(causes.length ? causes.map((c) => h("li", {}, c)) : [h("li", { class: "none" }, "No active causes")]));
+      this.causes.replaceChildren(
+        ...(details.length
+          ? details.map((d) =>
+              h(
+                "li",
+                { class: d.active ? "cause active" : "cause cleared", testid: "safety-cause" },
+                h("span", { class: "cause-text" }, d.text),
+                h("span", { class: "cause-meta" }, causeMeta(d, receivedMs)),
+              ),
+            )
+          : [h("li", { class: "none" }, "No active causes")]),
+      );
     }
+    this.recordHistory(safety, details, receivedMs);
+    setText(this.resume, resumeText(safety, this.state.permissions.reset));
     const permissions = this.state.permissions;
     setDisabled(this.estopButton, !permissions.estop && this.state.session !== null);
     setTitle(this.estopButton, this.estopButton.disabled ? "The emergency stop needs a login with an access token" : "Emergency stop");
@@ -193,6 +231,51 @@ export class SafetyPanel {
         : "";
     setText(this.resetNote, note);
   }
+
+  /** A stop begins when the state leaves OPERATIONAL; the page keeps the last five. */
+  private recordHistory(safety: SafetyStatus | null | undefined, details: SafetyCauseDetail[], receivedMs: number): void {
+    const kind = safety?.state ?? "";
+    if (!kind) return;
+    const stopped = kind === "SAFETY_STATE_STOPPING" || kind === "SAFETY_STATE_STOPPED";
+    const wasRunning = this.lastStateKind === "" || this.lastStateKind === "SAFETY_STATE_OPERATIONAL";
+    this.lastStateKind = kind;
+    if (!stopped || !wasRunning || details.length === 0) return;
+    const first = details[details.length - 1];
+    this.history.unshift({
+      atMs: receivedMs - first.age_s * 1000,
+      category: stopCategoryLabel(safety?.stop_category) || "stop",
+      cause: first.text,
+    });
+    this.history.length = Math.min(this.history.length, 5);
+    this.historyList.replaceChildren(
+      ...this.history.map((e) => h("li", {}, h("span", { class: "cause-meta" }, `${clockTime(e.atMs)} · ${e.category}`), h("span", {}, e.cause))),
+    );
+  }
+}
+
+/** The causes with their details (older gateways send the texts alone). */
+function causeDetails(safety: SafetyStatus | null | undefined): SafetyCauseDetail[] {
+  if (!safety) return [];
+  if (safety.cause_details && safety.cause_details.length === safety.causes.length) return safety.cause_details;
+  return safety.causes.map((text) => ({ text, category: safety.stop_category, age_s: 0, active: true, cycle: 0 }));
+}
+
+function clockTime(ms: number): string {
+  return new Date(ms).toLocaleTimeString([], { hour: "2-digit", minute: "2-digit", second: "2-digit", hour12: false });
+}
+
+function causeMeta(d: SafetyCauseDetail, receivedMs: number): string {
+  const category = d.category === "STOP_CATEGORY_0" ? "STO" : d.category === "STOP_CATEGORY_1" ? "SS1" : "";
+  const since = d.age_s > 0 || d.cycle > 0 ? `since ${clockTime(receivedMs - d.age_s * 1000)}` : "";
+  return [since, category, d.active ? "still present" : "cleared"].filter((x) => x).join(" · ");
+}
+
+/** What is needed before the operator may move again, and who may do it. */
+function resumeText(safety: SafetyStatus | null | undefined, canReset: boolean): string {
+  if (!safety || safety.state === "SAFETY_STATE_OPERATIONAL" || !safety.latched) return "";
+  const who = canReset ? "you (maintainer) can reset" : "a maintainer resets";
+  if (!safety.reset_allowed) return `To resume: the causes marked "still present" must clear, then ${who}.`;
+  return `To resume: every cause has cleared; ${who} with "Reset safety".`;
 }
 
 // ---------------------------------------------------------------------------------------------

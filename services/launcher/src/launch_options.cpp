@@ -28,10 +28,13 @@ void check_choice(std::string_view option, const std::optional<std::string>& val
 
 void add_launch_options(CLI::App& app, LaunchOptions& options) {
   app.add_option("cell", options.cell, "cell: romp, rowc or a cell file (textproto)")->capture_default_str();
+  app.add_flag_callback("--paced", [&options] { options.pacing = Pacing::paced; },
+                        "simulation at wall-clock pace that waits out OS stalls instead of tripping (default)");
   app.add_flag_callback("--lockstep", [&options] { options.pacing = Pacing::lockstep; },
-                        "simulation paced by the controller (as fast as the services go; experiments)");
+                        "simulation paced by the controller (as fast as the services go, deterministic; experiments)");
   app.add_flag_callback("--realtime", [&options] { options.pacing = Pacing::realtime; },
-                        "simulation paced by the wall clock (default)");
+                        "strict wall-clock drive periods: a stall over the 5-cycle command deadline trips the drives "
+                        "(cell PC with a PREEMPT_RT kernel, timing tests)");
   app.add_option("--program", options.program, "built-in program name or G-code file to run once ready");
   app.add_option("--load", options.load, "load attached at start: M0 (platform alone), a plate id (M1, M2) or a named load");
   app.add_option("--sim-start-motors", options.sim_start_motors,
@@ -75,8 +78,11 @@ void add_launch_options(CLI::App& app, LaunchOptions& options) {
                  "three; 5-99, needs CAP_SYS_NICE, else a warning; 0: off)")
       ->check(CLI::Range(0, 99))
       ->capture_default_str();
-  app.add_flag("--restart-services", options.restart_services,
-               "restart a service that exits (not the sim) 2 s later; the cell stays stopped until a reset");
+  app.add_flag_callback("--restart-services", [&options] { options.restart_services = true; },
+                        "restart a service that exits (not the sim) 2 s later; the cell stays stopped until a reset "
+                        "(default for an interactive run: no --program and no --duration)");
+  app.add_flag_callback("--no-restart-services", [&options] { options.restart_services = false; },
+                        "end the run when a service exits (default for a --program or --duration run)");
   app.add_option("--run-dir", options.run_dir, "directory of the run's logs and report (default: runs/<cell>-<time>)");
   app.add_option("--domain", options.domain_id, "DDS domain id (default: $CDPR_DOMAIN, else 0)")->check(CLI::Range(0, 232));
   app.add_option("--partition", options.partition, "DDS partition (default: the cell name)");
@@ -88,6 +94,11 @@ void add_launch_options(CLI::App& app, LaunchOptions& options) {
   app.add_flag("--json", options.json_plan, "with --print-plan: as JSON");
   app.add_flag("--container-paths", options.container_paths,
                "with --print-plan: the paths inside the containers of deploy/compose.yaml");
+}
+
+bool restarts_services(const LaunchOptions& options) noexcept {
+  if (options.restart_services) return *options.restart_services;
+  return options.program.empty() && !options.duration;
 }
 
 void validate(const LaunchOptions& options) {

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -14,7 +15,9 @@
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <sstream>
+#include <string_view>
 #include <stdexcept>
 #include <thread>
 
@@ -23,7 +26,9 @@
 #include "cdpr/runtime/config/cell_loader.hpp"
 #include "cdpr/runtime/dds/domain_config.hpp"
 #include "cdpr/runtime/launch/process_group.hpp"
+#include "cdpr/control/control_cycle.hpp"
 #include "cdpr/runtime/service/service_host.hpp"
+#include "cdpr/sim/sim_setup.hpp"
 #include "cdpr/trajectory/builtin_programs.hpp"
 
 #ifndef CDPR_SOURCE_DIR
@@ -42,6 +47,9 @@ constexpr int kExitUsage = 2;
 constexpr int kExitConfiguration = 3;
 constexpr int kExitRejected = 4;
 constexpr auto kRestartDelay = std::chrono::seconds(2);  // --restart-services: exit -> new start
+// A service lost in an experiment run: longest wait for cdpr-safety's cause naming it (liveliness
+// lease 250 ms and the topic deadlines are far inside).
+constexpr auto kSafetyCauseWait = std::chrono::milliseconds(3000);
 
 struct StartupError : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -164,6 +172,51 @@ bool is_motion_done(int state) {
   return state == cdpr_MOTION_STATE_IDLE || state == cdpr_MOTION_STATE_LOADED;
 }
 
+// How cdpr-safety names a supervised service in its causes (safety_cause.cpp); empty for the
+// processes it does not supervise (recorder) or that cannot report their own loss (safety).
+std::string_view safety_phrase(const std::string& service) {
+  if (service == "control") return "The control service";
+  if (service == "trajectory") return "The trajectory service";
+  if (service == "estimation") return "The estimation service";
+  if (service == "gateway") return "The operator gateway";
+  if (service == "sim") return "The drive";
+  return {};
+}
+
+// The cause text of the current SafetyState that names `service`, waiting for it up to `timeout`.
+std::optional<std::string> wait_for_named_cause(const RunRecorder& recorder, const std::string& service,
+                                                std::chrono::milliseconds timeout) {
+  const std::string_view phrase = safety_phrase(service);
+  if (phrase.empty()) return std::nullopt;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    for (const std::string& text : recorder.safety().cause_texts) {
+      if (text.find(phrase) != std::string::npos) return text;
+    }
+    if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+    std::this_thread::sleep_for(10ms);
+  }
+}
+
+// A controller that feeds forward a known mass (PC2+, PCE on PC2+, TC1, TC2) without --known-mass
+// uses the platform alone; in simulation the launcher knows the load, so a difference is said.
+std::optional<std::string> feedforward_mass_warning(const LaunchOptions& options, const CellModel& cell) {
+  const std::string architecture = options.architecture.value_or(architecture_name(cell.control.architecture));
+  const bool pce_known = architecture == "PCE" && options.pce_mass.value_or("known") == "known";
+  const bool known_mass_architecture = architecture == "PC2+" || architecture == "TC1" || architecture == "TC2" || pce_known;
+  if (!known_mass_architecture || options.known_mass) return std::nullopt;
+  const sim::StartLoad load = sim::resolve_load(cell, options.load);
+  const double total = cell.platform.mass + load.payload.mass;
+  if (std::abs(load.payload.mass) < 1.0) return std::nullopt;  // [kg] the platform alone
+  char text[512];
+  std::snprintf(text, sizeof text,
+                "%s feeds forward the platform's %.1f kg (no --known-mass) while the simulated load %s makes "
+                "%.1f kg: give --known-mass %.1f%s",
+                architecture.c_str(), cell.platform.mass, options.load.c_str(), total, total,
+                architecture == "PCE" ? " or --architecture PCE --pce-mass estimate (the payload estimate)" : "");
+  return std::string(text);
+}
+
 }  // namespace
 
 int run_cell(const LaunchOptions& options) {
@@ -171,10 +224,15 @@ int run_cell(const LaunchOptions& options) {
   fs::path cell_file;
   CellModel cell;
   std::pair<std::string, std::string> program;
+  std::string feedforward_warning;
   try {
     cell_file = resolve_cell_file(options.cell);
     cell = runtime::load_cell(cell_file);
     if (!options.program.empty()) program = program_request(options.program);
+    if (const auto warning = feedforward_mass_warning(options, cell)) {
+      std::fprintf(stderr, "deploy/run: warning: %s\n", warning->c_str());
+      feedforward_warning = *warning;
+    }
   } catch (const std::invalid_argument& error) {
     std::fprintf(stderr, "deploy/run: %s\n", error.what());
     return kExitUsage;
@@ -219,6 +277,7 @@ int run_cell(const LaunchOptions& options) {
     runtime::ServiceHost host({.name = "launcher", .options = host_options, .cell_name = cell.name,
                                .rate_hz = cell.control.rate});
     RunRecorder recorder(host, cell);
+    if (!feedforward_warning.empty()) recorder.note_event("launcher", "warning: " + feedforward_warning);
 
     // 3. The processes.
     runtime::launch::ProcessGroup group({.log_directory = run_dir,
@@ -305,6 +364,7 @@ int run_cell(const LaunchOptions& options) {
     int program_runs = program.first.empty() ? 0 : 1;
     std::map<std::string, std::chrono::steady_clock::time_point> dead_since_by_name;
     std::string end_reason = "stopped by the operator";
+    const bool restart = restarts_services(options);
     while (!host.wait_for_stop(20ms)) {
       bool died = false;
       for (const std::string& name : names) {
@@ -312,7 +372,7 @@ int run_cell(const LaunchOptions& options) {
         const auto info = group.info(name);
         const std::string how = info.term_signal ? "killed by signal " + std::to_string(*info.term_signal)
                                                  : "exit code " + std::to_string(info.exit_code.value_or(-1));
-        if (options.restart_services && name != "sim") {
+        if (restart && name != "sim") {
           // Restart after a delay (as compose's restart policy): the supervision sees the loss
           // (liveliness lease, topic deadlines) and the drives stop before a new process answers.
           const auto now = std::chrono::steady_clock::now();
@@ -330,7 +390,16 @@ int run_cell(const LaunchOptions& options) {
           continue;
         }
         end_reason = "service " + name + " ended (" + how + ")";
+        spdlog::error("deploy/run: {}", end_reason);
+        // The run ends, but only once cdpr-safety has published the loss, so the report names it.
+        if (const auto cause = wait_for_named_cause(recorder, name, kSafetyCauseWait)) {
+          end_reason += "; safety: " + *cause;
+          std::this_thread::sleep_for(500ms);  // record the stop itself
+        } else if (!safety_phrase(name).empty()) {
+          end_reason += "; cdpr-safety did not name it within " + std::to_string(kSafetyCauseWait.count()) + " ms";
+        }
         died = true;
+        break;
       }
       if (died) {
         completed = false;

@@ -39,6 +39,9 @@ struct ServiceFigures {
   std::int64_t compute_p99_ns{0};
   std::int64_t compute_max_ns{0};
   std::uint64_t starts{0};             // distinct pids seen
+  double realtime_factor{0.0};         // the simulated drives' pacing (0 from other services)
+  std::int64_t longest_stall_ns{0};    // [ns]
+  std::uint64_t stalls{0};
 };
 
 struct TruthSample {
@@ -224,6 +227,9 @@ struct RunRecorder::Impl {
         f.compute_p50_ns = st.compute_p50_ns;
         f.compute_p99_ns = st.compute_p99_ns;
         f.compute_max_ns = st.compute_max_ns;
+        f.realtime_factor = st.realtime_factor;
+        f.longest_stall_ns = st.longest_stall_ns;
+        f.stalls = st.stalls;
       }
       // Bounded logs: drop what is older than kLogSeconds of drive time.
       if (last_cycle > log_cycles) {
@@ -532,6 +538,13 @@ nlohmann::json RunRecorder::make_report(bool completed, double wall_seconds) con
                       {"starts", f.starts}};
   }
   report["services"] = services;
+  // Pacing of the drive clock (cdpr-sim paced mode): how often and how long the cell waited out a
+  // stall of the machine or of a service.
+  if (const auto sim = d.services.find("sim"); sim != d.services.end()) {
+    report["pacing"] = {{"recent_realtime_factor", sim->second.realtime_factor},
+                        {"longest_stall_ms", static_cast<double>(sim->second.longest_stall_ns) * 1e-6},
+                        {"stalls", sim->second.stalls}};
+  }
   return report;
 }
 

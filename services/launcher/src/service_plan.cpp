@@ -59,11 +59,13 @@ std::vector<ServiceLaunch> service_plan(const LaunchOptions& options, const Plan
   std::vector<ServiceLaunch> plan;
 
   ServiceLaunch sim{"sim", "cdpr-sim", common("sim")};
-  sim.arguments.insert(sim.arguments.end(),
-                       {"--mode", options.pacing == Pacing::lockstep ? "lockstep" : "realtime", "--require-safety"});
-  if (options.pacing == Pacing::lockstep) {
-    // Lockstep: the sim also waits for the setpoint, the safety verdict and the payload estimate of
-    // each cycle, so a loaded machine slows the run down instead of letting a service lag behind.
+  const bool follows = options.pacing != Pacing::realtime;
+  const char* mode = options.pacing == Pacing::lockstep ? "lockstep" : options.pacing == Pacing::paced ? "paced" : "realtime";
+  sim.arguments.insert(sim.arguments.end(), {"--mode", mode, "--require-safety"});
+  if (follows) {
+    // Lockstep and paced: the sim also waits for the setpoint, the safety verdict and the payload
+    // estimate of each cycle, so a loaded machine slows the run down instead of letting a service
+    // lag behind.
     sim.arguments.insert(sim.arguments.end(), {"--lockstep-follow", "setpoint,safety,payload"});
   }
   if (options.home_stops) sim.arguments.push_back("--home-stops");
@@ -83,7 +85,7 @@ std::vector<ServiceLaunch> service_plan(const LaunchOptions& options, const Plan
                           {"--services", options.headless ? "drives,control,trajectory,estimation"
                                                           : "drives,control,trajectory,estimation,gateway"});
   if (!options.require_reset) safety.arguments.push_back("--auto-reset-at-start");
-  if (options.pacing == Pacing::lockstep) safety.arguments.insert(safety.arguments.end(), {"--heartbeat-cycles", "1"});
+  if (follows) safety.arguments.insert(safety.arguments.end(), {"--heartbeat-cycles", "1"});
   plan.push_back(std::move(safety));
 
   ServiceLaunch estimation{"estimation", "cdpr-estimation", common("estimation")};

@@ -16,6 +16,7 @@ std::string_view to_string(SimMode mode) noexcept {
   switch (mode) {
     case SimMode::kRealtime: return "realtime";
     case SimMode::kLockstep: return "lockstep";
+    case SimMode::kPaced: return "paced";
   }
   return "unknown";
 }
@@ -86,10 +87,14 @@ void add_sim_options(CLI::App& app, SimOptions& options) {
   app.add_option_function<std::string>(
          "--mode",
          [&options](const std::string& value) {
-           options.mode = value == "lockstep" ? SimMode::kLockstep : SimMode::kRealtime;
+           options.mode = value == "lockstep" ? SimMode::kLockstep
+                          : value == "paced"  ? SimMode::kPaced
+                                              : SimMode::kRealtime;
          },
-         "Cycle pacing: realtime (CLOCK_MONOTONIC) or lockstep (advance on each DriveCommand)")
-      ->check(CLI::IsMember({"realtime", "lockstep"}))
+         "Cycle pacing: realtime (CLOCK_MONOTONIC, strict), lockstep (advance on each DriveCommand, as fast as "
+         "the services go) or paced (lockstep's order, no cycle before its wall-clock time; stalls shift the "
+         "schedule)")
+      ->check(CLI::IsMember({"realtime", "lockstep", "paced"}))
       ->default_str("realtime");
   app.add_option_function<long>(
          "--lockstep-timeout-ms",
@@ -106,13 +111,20 @@ void add_sim_options(CLI::App& app, SimOptions& options) {
   app.add_option_function<std::string>(
       "--lockstep-follow",
       [&options](const std::string& value) { options.lockstep_followers = parse_lockstep_followers(value); },
-      "Lockstep: also wait for these services' output of each cycle: setpoint,safety,payload (default none)");
+      "Lockstep and paced: also wait for these services' output of each cycle: setpoint,safety,payload (default none)");
   app.add_option_function<long>(
          "--lockstep-follow-timeout-ms",
          [&options](long value) { options.lockstep_follow_timeout = std::chrono::milliseconds(value); },
          "Lockstep: longest wait for one follower per cycle [ms]")
       ->check(CLI::Range(1L, 600000L))
       ->default_str("50");
+  app.add_option_function<long>(
+         "--paced-bound-ms",
+         [&options](long value) { options.paced_bound = std::chrono::milliseconds(value); },
+         "Paced: longest wait for the DriveCommand answering a cycle and for each follower [ms]; a longer "
+         "silence is a missed command (the drives' watchdog counts it)")
+      ->check(CLI::Range(1L, 10000L))
+      ->default_str("200");
   app.add_option("--load", options.load,
                  "Load attached at start: M0 (nothing), a plate id (M1, M2) or a named load of the cell (MPNC, MPM2...)");
   app.add_option("--calibration", options.calibration_file, "Calibration file applied over the cell file")

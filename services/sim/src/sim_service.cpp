@@ -23,6 +23,7 @@
 #include "cdpr/sim/command_latency_log.hpp"
 #include "cdpr/sim/drive_supervisor.hpp"
 #include "cdpr/sim/fault_injector.hpp"
+#include "cdpr/sim/paced_schedule.hpp"
 #include "cdpr/sim/sim_setup.hpp"
 
 namespace cdpr::sim {
@@ -46,6 +47,7 @@ struct FollowerTrack {
   LockstepFollower kind{};
   std::optional<std::uint64_t> newest;
   bool following = false;   // within the window at the last check
+  bool lagging = false;     // paced: timed out and not caught up yet (waited for until the due time only)
   std::uint64_t timeouts = 0;
 };
 
@@ -95,7 +97,10 @@ struct SimService::Impl {
 
   int run();
   void run_lockstep();
+  void run_paced();
   void run_realtime();
+  // Lockstep and paced: holds cycle 0 until the first DriveCommand (bounded), re-publishing it.
+  void wait_for_first_command();
   void shutdown_safely();
 
   // Inputs.
@@ -106,7 +111,10 @@ struct SimService::Impl {
   void poll_followers();
   // Lockstep: waits until every follower within the window has published cycle `k` (bounded by
   // --lockstep-follow-timeout-ms per follower); a follower that times out is counted and skipped.
-  void wait_for_followers(std::uint64_t k);
+  // Paced (`schedule` given): bounded by --paced-bound-ms, and a follower that timed out is waited
+  // for only until the due time of the next cycle until it has caught up.
+  void wait_for_followers(std::uint64_t k, const PacedSchedule* schedule = nullptr);
+  void report_pacing(const PacedSchedule& schedule);
   // One drive cycle: supervisor, plant step, publication. `forced_stop` = shutdown path.
   void do_cycle(bool forced_stop);
   void publish();
@@ -215,9 +223,10 @@ SimService::Impl::Impl(SimServiceSettings settings)
   latency_listening.store(latency_log != nullptr, std::memory_order_release);
   waitset.attach(command_reader, kCommandToken);
   waitset.attach(host.stop_guard(), kStopToken);
-  if (options.mode == SimMode::kLockstep) {
+  if (options.mode == SimMode::kLockstep || options.mode == SimMode::kPaced) {
     for (const LockstepFollower kind : options.lockstep_followers) {
-      followers.push_back(FollowerTrack{.kind = kind, .newest = std::nullopt, .following = false, .timeouts = 0});
+      followers.push_back(
+          FollowerTrack{.kind = kind, .newest = std::nullopt, .following = false, .lagging = false, .timeouts = 0});
       switch (kind) {
         case LockstepFollower::kSetpoint:
           setpoint_reader.emplace(host.make_reader<cdpr_PlatformSetpoint>());
@@ -334,8 +343,10 @@ void SimService::Impl::poll_followers() {
   }
 }
 
-void SimService::Impl::wait_for_followers(std::uint64_t k) {
-  const std::int64_t timeout_ns = std::chrono::nanoseconds(options.lockstep_follow_timeout).count();
+void SimService::Impl::wait_for_followers(std::uint64_t k, const PacedSchedule* schedule) {
+  const std::int64_t bound_ns = std::chrono::nanoseconds(schedule != nullptr ? options.paced_bound
+                                                                             : options.lockstep_follow_timeout)
+                                    .count();
   std::array<dds::WaitSet::Token, 3> fired{};
   for (FollowerTrack& f : followers) {
     poll_followers();
@@ -349,17 +360,28 @@ void SimService::Impl::wait_for_followers(std::uint64_t k) {
       }
       f.following = within;
     }
-    if (!within || *f.newest >= k) continue;
-    const std::int64_t deadline = runtime::monotonic_now_ns() + timeout_ns;
+    if (!within || *f.newest >= k) {
+      f.lagging = false;
+      continue;
+    }
+    const std::int64_t now = runtime::monotonic_now_ns();
+    const std::int64_t timeout_ns =
+        schedule != nullptr && f.lagging ? std::max<std::int64_t>(0, schedule->due_ns() - now) : bound_ns;
+    const std::int64_t deadline = now + timeout_ns;
     for (;;) {
       poll_followers();
-      if (*f.newest >= k || host.stop_requested()) break;
+      if (*f.newest >= k) {
+        f.lagging = false;
+        break;
+      }
+      if (host.stop_requested()) break;
       const std::int64_t remaining = deadline - runtime::monotonic_now_ns();
       if (remaining <= 0) {
-        if (f.timeouts++ < 5) {
-          spdlog::warn("sim: lockstep waited {} ms for {} of cycle {} (newest {}): stepping on", timeout_ns / 1'000'000,
-                       to_string(f.kind), k, *f.newest);
+        if (!f.lagging && f.timeouts++ < 5) {
+          spdlog::warn("sim: {} waited {} ms for {} of cycle {} (newest {}): stepping on", to_string(options.mode),
+                       timeout_ns / 1'000'000, to_string(f.kind), k, *f.newest);
         }
+        f.lagging = schedule != nullptr;
         break;
       }
       (void)waitset.wait(std::chrono::nanoseconds(remaining), fired);
@@ -584,7 +606,7 @@ void SimService::Impl::publish() {
   (void)drive_state_writer.write(drive_state);
 }
 
-void SimService::Impl::run_lockstep() {
+void SimService::Impl::wait_for_first_command() {
   // Start: hold cycle 0 until the first command, bounded.
   const std::int64_t start = runtime::monotonic_now_ns();
   const std::int64_t start_deadline = start + std::chrono::nanoseconds(options.lockstep_start_timeout).count();
@@ -602,6 +624,10 @@ void SimService::Impl::run_lockstep() {
     spdlog::warn("sim: no DriveCommand within {} ms at cycle 0: running on with drives disabled",
                  options.lockstep_start_timeout.count());
   }
+}
+
+void SimService::Impl::run_lockstep() {
+  wait_for_first_command();
   const std::int64_t commanded_timeout = std::chrono::nanoseconds(options.lockstep_timeout).count();
   while (!host.stop_requested()) {
     if (cycle > 0) {
@@ -620,6 +646,51 @@ void SimService::Impl::run_lockstep() {
     }
     do_cycle(false);
   }
+}
+
+void SimService::Impl::report_pacing(const PacedSchedule& schedule) {
+  const PacedFigures& f = schedule.figures();
+  host.set_pacing(runtime::PacingStatus{
+      .realtime_factor = f.realtime_factor, .longest_stall_ns = f.longest_stall_ns, .stalls = f.stalls});
+}
+
+void SimService::Impl::run_paced() {
+  wait_for_first_command();
+  const std::int64_t bound_ns = std::chrono::nanoseconds(options.paced_bound).count();
+  PacedSchedule schedule({.period_ns = period_ns}, runtime::monotonic_now_ns());
+  while (!host.stop_requested()) {
+    if (cycle > 0) {
+      // The answer to the cycle just published: at most the bound while a controller commands and
+      // answered the previous cycle; during a streak of missed answers (or with no controller),
+      // until the due time only, so the drives' watchdog counts the unanswered cycles at the pace
+      // of the wall clock.
+      const bool commanding = supervisor.armed() && supervisor.output().command_fresh && !missing_streak;
+      const std::int64_t now = runtime::monotonic_now_ns();
+      const std::int64_t timeout = commanding ? bound_ns : std::max<std::int64_t>(0, schedule.due_ns() - now);
+      const bool got = wait_for_answer(cycle, timeout);
+      if (host.stop_requested()) break;
+      if (!got && supervisor.armed()) {
+        ++missed_commands;
+        if (!missing_streak) {
+          spdlog::warn("sim: no DriveCommand answering cycle {} within {} ms (missed command)", cycle, timeout / 1e6);
+        }
+      }
+      missing_streak = !got;
+      if (!followers.empty()) wait_for_followers(cycle, &schedule);
+    }
+    runtime::sleep_until_ns(schedule.due_ns());
+    const PacedStart start = schedule.start_cycle(runtime::monotonic_now_ns());
+    if (start.shifted && (schedule.figures().stalls <= 5 || schedule.figures().stalls % 100 == 0)) {
+      spdlog::info("sim: cycle {} started {:.1f} ms late: the cell waited (schedule shifted; {} stalls so far)", cycle,
+                   start.lateness_ns / 1e6, schedule.figures().stalls);
+    }
+    if (start.shifted || cycle % 100 == 0) report_pacing(schedule);
+    do_cycle(false);
+  }
+  report_pacing(schedule);
+  const PacedFigures& f = schedule.figures();
+  spdlog::info("sim: paced run: {} cycles, {} stalls (longest {:.1f} ms, {:.1f} s in all), real-time factor {:.3f}",
+               f.cycles, f.stalls, f.longest_stall_ns / 1e6, f.stalled_ns / 1e9, f.overall_realtime_factor);
 }
 
 void SimService::Impl::run_realtime() {
@@ -662,10 +733,10 @@ void SimService::Impl::shutdown_safely() {
 int SimService::Impl::run() {
   publish();  // cycle 0: the start state, brakes engaged, drives disabled
   host.set_state(LifecycleState::ready);
-  if (options.mode == SimMode::kLockstep) {
-    run_lockstep();
-  } else {
-    run_realtime();
+  switch (options.mode) {
+    case SimMode::kLockstep: run_lockstep(); break;
+    case SimMode::kPaced: run_paced(); break;
+    case SimMode::kRealtime: run_realtime(); break;
   }
   shutdown_safely();
   if (latency_log) {

@@ -145,11 +145,18 @@ bool ServiceHost::wait_for_stop(std::chrono::nanoseconds timeout) const {
   return wake_.wait_for(lock, timeout, [this] { return stop_requested_.load(); });
 }
 
+void ServiceHost::set_pacing(const PacingStatus& pacing) noexcept {
+  const std::lock_guard lock(mutex_);
+  pacing_ = pacing;
+}
+
 void ServiceHost::publish_status() {
   std::string message;
+  PacingStatus pacing;
   {
     const std::lock_guard lock(mutex_);
     message = message_;
+    pacing = pacing_;
   }
   const CycleStatisticsSnapshot stats = statistics_.snapshot();
   cdpr_ServiceStatus status{};
@@ -166,6 +173,9 @@ void ServiceHost::publish_status() {
   status.compute_p50_ns = stats.p50_ns;
   status.compute_p99_ns = stats.p99_ns;
   status.compute_max_ns = stats.max_ns;
+  status.realtime_factor = pacing.realtime_factor;
+  status.longest_stall_ns = pacing.longest_stall_ns;
+  status.stalls = pacing.stalls;
   if (status_writer_.write(status) != dds::WriteResult::ok) {
     spdlog::warn("{}: writing ServiceStatus failed", settings_.name);
   }

@@ -45,6 +45,7 @@ struct CellInputs {
   std::optional<cdpr_SimTruth> truth;
   const cdpr_SafetyState* safety = nullptr;      // not owned; null = unknown (none or stale)
   const cdpr_MotionStatus* motion = nullptr;     // not owned; null = unknown
+  std::optional<hmi::Pacing> pacing;             // the simulated drives' ServiceStatus figures
   std::optional<Pose> motion_target;             // target of the move-to / home last requested
   bool motion_homing = false;                    // that request was HOME
 };

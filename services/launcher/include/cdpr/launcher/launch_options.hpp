@@ -2,13 +2,13 @@
 // Command line of cdpr-launch (deploy/run): which cell, how the simulation is paced, what to run,
 // the experiment overrides handed to the services, and where the run's files go.
 //
-//   deploy/run CELL [--lockstep|--realtime] [--program NAME|FILE] [--load M0|M1|M2|MP...]
+//   deploy/run CELL [--paced|--lockstep|--realtime] [--program NAME|FILE] [--load M0|M1|M2|MP...]
 //              [--sim-start-motors elastic|rigid]
 //              [--duration s] [--repeat] [--report PATH.json] [--headless] [--port N]
 //              [--architecture PC1|PC2|PC2+|PC3|PCE|TC1|TC2] [--controller PD|SML]
 //              [--tda barycenter|sotda] [--nu NU] [--known-mass KG]
 //              [--estimator-model points|pulleys] [--estimator-source sensors|torques|raw-torques]
-//              [--require-reset] [--restart-services] [--record] [--record-max-total-mb N]
+//              [--require-reset] [--restart-services|--no-restart-services] [--record] [--record-max-total-mb N]
 //              [--record-max-file-mb N] [--run-dir DIR] [--domain N] [--log-level LEVEL] [--print-plan]
 //
 // CELL is a reference cell name (romp, rowc: deploy/cells/<name>.textproto) or a cell file.
@@ -25,11 +25,17 @@ class App;
 
 namespace cdpr::launcher {
 
-enum class Pacing : std::uint8_t { realtime, lockstep };
+// How the simulated drives pace the drive clock (cdpr-sim --mode):
+//   paced     (default) every service sees every cycle in order and no cycle starts before its
+//             wall-clock time; an OS stall slows the cell for a moment instead of tripping it;
+//   lockstep  as fast as the services go, deterministic (experiments, tests);
+//   realtime  strict wall-clock periods: the drives' watchdog trips on a stall longer than the
+//             command deadline (a cell PC with a PREEMPT_RT kernel, timing tests).
+enum class Pacing : std::uint8_t { paced, lockstep, realtime };
 
 struct LaunchOptions {
   std::string cell{"romp"};                  // reference cell name or cell file
-  Pacing pacing{Pacing::realtime};
+  Pacing pacing{Pacing::paced};
   std::string program;                       // built-in program name or G-code file; empty = none
   std::string load;                          // sim --load (M0 = the platform alone)
   bool home_stops{false};                    // sim --home-stops (manual calibration at home)
@@ -58,8 +64,10 @@ struct LaunchOptions {
   int rt_priority{0};                        // realtime: SCHED_FIFO base priority of the cell services
                                              // (sim N, control N-1, safety N-2, trajectory and
                                              // estimation N-3); 0: normal scheduling
-  bool restart_services{false};              // restart a service that exits (not the sim), like
-                                             // compose's restart policy; the safety latch stays
+  std::optional<bool> restart_services;       // restart a service that exits (not the sim) after
+                                             // its delay, like compose's restart policy; the safety
+                                             // latch stays. Default: on for an interactive run (no
+                                             // --program, no --duration), off for experiments
   std::filesystem::path run_dir;             // logs, report, parts log; empty = runs/<cell>-<time>
   std::optional<std::uint32_t> domain_id;    // DDS domain (default: CDPR_DOMAIN, else 0)
   std::string partition;                     // DDS partition (default: the cell name)
@@ -73,6 +81,10 @@ struct LaunchOptions {
 
 // Registers the options on `app` (CELL as the first positional argument).
 void add_launch_options(CLI::App& app, LaunchOptions& options);
+
+// Whether a service that exits is restarted: --restart-services / --no-restart-services, else on
+// for an interactive run (no --program and no --duration: the operator's session with the HMI).
+[[nodiscard]] bool restarts_services(const LaunchOptions& options) noexcept;
 
 // Checks the values that CLI11 cannot (override spellings, ranges). Throws std::invalid_argument
 // naming the option and the value.

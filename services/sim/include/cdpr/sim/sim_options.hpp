@@ -2,7 +2,12 @@
 // Command line of cdpr-sim: the common service options (service_options.hpp: --cell --domain
 // --partition --log-level --log-file) plus
 //
-//   --mode realtime|lockstep     pacing of the drive cycle (default realtime; tests use lockstep)
+//   --mode realtime|lockstep|paced  pacing of the drive cycle (default realtime; tests use lockstep;
+//                                deploy/run uses paced: lockstep's order with a wall-clock floor,
+//                                paced_schedule.hpp)
+//   --paced-bound-ms N           paced: longest wait for the DriveCommand answering a cycle, and for
+//                                each follower (default 200); beyond it the service is late for real
+//                                and the drives' watchdog counts the cycle as unanswered
 //   --lockstep-timeout-ms N      lockstep: longest wait for the DriveCommand answering a cycle once
 //                                a controller is commanding (default 100); a timeout is a missed
 //                                command
@@ -42,6 +47,7 @@ namespace cdpr::sim {
 enum class SimMode : std::uint8_t {
   kRealtime,  // cycles paced on CLOCK_MONOTONIC with absolute sleeps
   kLockstep,  // a cycle advances when the DriveCommand answering the previous one has arrived
+  kPaced,     // lockstep's order, and no cycle starts before its wall-clock due time
 };
 
 [[nodiscard]] std::string_view to_string(SimMode mode) noexcept;
@@ -69,6 +75,7 @@ struct SimOptions {
   std::chrono::milliseconds lockstep_start_timeout{30000}; // >= 0
   std::vector<LockstepFollower> lockstep_followers;        // waited for besides the DriveCommand
   std::chrono::milliseconds lockstep_follow_timeout{50};   // > 0, per follower and cycle
+  std::chrono::milliseconds paced_bound{200};              // > 0, paced: command and follower waits
   std::string load;                     // empty = nothing attached (MP)
   std::string calibration_file;         // empty = none
   std::optional<Vec6> start_pose;       // [m, m, m, rad, rad, rad] x y z roll pitch yaw

@@ -32,8 +32,17 @@
 //   3. drain SafetyState, IoCommand and SimCommand (so anything acknowledged before the DriveCommand
 //      answering k applies to the step k -> k+1: deterministic);
 //   4. step the plant one period with the supervisor's decision; k <- k + 1; go to 1.
+// Paced (the default of deploy/run): the lockstep protocol with --paced-bound-ms (200) for the
+// DriveCommand and each follower, and step 4 no earlier than the cycle's wall-clock due time
+// (paced_schedule.hpp). An OS stall or a briefly stopped service makes the cell wait; the schedule
+// then shifts by the stall instead of catching up in a burst. A service silent beyond the bound is
+// late for real: the unanswered cycles then pass at the wall-clock pace (no further bounded waits
+// until it answers again), so the drives' 5-cycle command watchdog and the safety chain see it
+// after the same number of drive cycles as in realtime. ServiceStatus carries the real-time factor
+// and the longest stall.
 // Realtime: the same step at every period of a PeriodicTimer (absolute sleeps on CLOCK_MONOTONIC);
 // periods the loop overran are caught up at once (up to 10), beyond that the drive clock slips.
+// Strict: an OS stall longer than the command deadline trips the drives (a PREEMPT_RT cell PC).
 //
 // Lifecycle: CONFIGURING (cell, plant, DDS) -> READY (publishing, no fresh command) <-> ACTIVE
 // (a controller answers within the deadline) -> STOPPING (SIGINT/SIGTERM: STO, brakes engaged

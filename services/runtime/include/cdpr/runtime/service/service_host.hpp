@@ -43,6 +43,13 @@
 
 namespace cdpr::runtime {
 
+// How the drive clock keeps up with the wall clock (cdpr-sim's paced mode; see ServiceStatus).
+struct PacingStatus {
+  double realtime_factor{0.0};        // drive time / wall time over the last window
+  std::int64_t longest_stall_ns{0};   // [ns] longest lateness of a cycle start
+  std::uint64_t stalls{0};            // cycles that started later than the catch-up limit
+};
+
 struct ServiceHostSettings {
   std::string name;                    // service name, the ServiceStatus key ("control")
   std::string version{};               // empty: the project version
@@ -99,6 +106,8 @@ class ServiceHost {
   [[nodiscard]] CycleStatistics& statistics() noexcept { return statistics_; }
   // Last drive cycle processed, reported in ServiceStatus.last_cycle.
   void set_last_cycle(std::uint64_t cycle) noexcept { last_cycle_.store(cycle, std::memory_order_relaxed); }
+  // Pacing figures reported in ServiceStatus (the simulated drives only). Allocation-free.
+  void set_pacing(const PacingStatus& pacing) noexcept;
 
   // Ends the service: STOPPING (unless FAULT) then FINISHED, published and delivered (bounded
   // wait), then stops the status thread. Returns the process exit code: 0, or 1 after a FAULT.
@@ -127,6 +136,7 @@ class ServiceHost {
   mutable std::mutex mutex_;              // guards message_, publish_now_, finished_, thread wake-ups
   mutable std::condition_variable wake_;  // status thread and wait_for_stop
   std::string message_;
+  PacingStatus pacing_{};
   bool publish_now_{false};
   bool finished_{false};
   bool stop_thread_{false};
