@@ -1,4 +1,4 @@
-# One container per process of a cell (architecture.md, Deployment). Same binaries, same command
+# One container per process of a cell (docs/design/architecture.md "Deployment"). Same binaries, same command
 # lines as deploy/run: the commands below are checked against
 #   cdpr-launch $CELL --print-plan --json --run-dir /var/lib/cdpr/run --tokens /run/secrets/gateway_tokens
 #               --domain 0 --require-reset   (cell /etc/cdpr/cell.textproto, HMI /opt/cdpr/share/cdpr/hmi)

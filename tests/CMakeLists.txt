@@ -20,7 +20,7 @@ if(BUILD_TESTING)
     endif()
   endforeach()
 
-  foreach(suite config runtime cli fuzz integration faults e2e record report security netns deploy soak)
+  foreach(suite config runtime cli fuzz integration faults e2e record report security netns deploy soak docs)
     cdpr_add_subdirectory_if_present(${suite})
   endforeach()
 endif()

@@ -458,7 +458,7 @@ void setup(CLI::App& cmd) {
   CLI::App* sim = cmd.add_subcommand("simulate", "Simulated self-calibration data");
   sim->add_option("--cell", sim_args->cell, "cell file or reference cell name")->required();
   sim->add_option("--model", sim_args->model, "m1, m2 or m3");
-  sim->add_option("--poses", sim_args->poses, "seed (30 poses of calibration.md) or random:N");
+  sim->add_option("--poses", sim_args->poses, "seed (the seed's 30 poses, docs/design/calibration.md) or random:N");
   sim->add_option("--orientation-deg", sim_args->orientation_deg, "random roll, pitch, yaw within +-D [deg]");
   sim->add_option("--noise-encoder", sim_args->noise_encoder, "sigma of the length changes [m]");
   sim->add_option("--noise-tension", sim_args->noise_tension, "sigma of the tensions [N]");

@@ -1,4 +1,4 @@
-// cdpr gcode: check or plan a motion program offline (control.md "Trajectories").
+// cdpr gcode: check or plan a motion program offline (docs/design/control.md "Trajectories").
 //   cdpr gcode check FILE --cell CELL [--mass kg] [--start ...] [--json]
 //   cdpr gcode plan FILE --cell CELL [--start x,y,z,roll,pitch,yaw] [--rate Hz] [--mass kg]
 //                        [--json] [--samples PATH.csv]

@@ -1,4 +1,4 @@
-// cdpr stop-profile: the soft-stop deceleration from a speed (control.md "Stops").
+// cdpr stop-profile: the soft-stop deceleration from a speed (docs/design/control.md "Stops").
 //   cdpr stop-profile --v0 m/s [--a0 m/s^2] (--window s | --jmax j --amax a) [--json]
 // Fixed window: two constant-jerk phases of T/2; time-optimal: under j_max and a_max.
 

@@ -1,4 +1,4 @@
-// cdpr tda: tension distribution at one pose (control.md "Tension distribution").
+// cdpr tda: tension distribution at one pose (docs/design/control.md "Tension distribution").
 //
 // Wrench convention: the cables apply w = W t at P (F_b). To hold the platform against gravity
 // (its mass, --mass) and the external wrench --wrench w_e, the tool distributes

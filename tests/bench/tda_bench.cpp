@@ -1,4 +1,4 @@
-// Benchmarks of the tda area on ROWC along the test path (cells.md), the real-time cases of TC2.
+// Benchmarks of the tda area on ROWC along the test path (docs/design/cells.md "Test trajectories"), the real-time cases of TC2.
 // Run: tda_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 
 #include <benchmark/benchmark.h>

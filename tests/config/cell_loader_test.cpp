@@ -1,5 +1,5 @@
 // Tests of cdpr/runtime/config/cell_loader.hpp: the two reference cells load with the values of
-// spec/cells.md (units converted), and every class of bad input is rejected with a message that
+// docs/design/cells.md (units converted), and every class of bad input is rejected with a message that
 // names the file, the field and the value.
 
 #include "cdpr/runtime/config/cell_loader.hpp"

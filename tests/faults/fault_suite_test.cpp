@@ -88,7 +88,7 @@ TEST_P(ServiceLoss, StopsSafelyAndRecovers) {
   for (const std::string& down : reaction.services_down) {
     EXPECT_EQ(down, c.service) << "another service went down after the fault";
   }
-  // Known issue (README): after cdpr-safety itself was restarted, cdpr-trajectory may still hold
+  // Known issue (docs/open-points.md): after cdpr-safety itself was restarted, cdpr-trajectory may still hold
   // the dead instance's STOPPED state when the program is started again; recorded, not asserted.
   if (std::string(c.service) != "safety") {
     EXPECT_TRUE(reaction.recovered) << reaction.recovery_note << "; causes: " << causes;
@@ -153,7 +153,7 @@ INSTANTIATE_TEST_SUITE_P(Rowc, ServiceLoss,
                            return name;
                          });
 
-// Overwhelming lateral force on ROWC (cells.md, seed §5.4): along -y during the test line, growing
+// Overwhelming lateral force on ROWC (docs/design/cells.md "Experiments of the seed", seed §5.4): along -y during the test line, growing
 // at 50 N/s (to at most 130 N) until the tension distribution becomes infeasible within
 // [10 + 7, 150 - 7] N (tension.stop_reserve_n; about 85 N) and the cell stops (the seed's
 // experiment: the force grows until the robot stops); then the force either stays at its level or

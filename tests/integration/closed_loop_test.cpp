@@ -2,7 +2,7 @@
 // played by the harness SetpointPlayer (support/setpoint_player.hpp: the product's planner through
 // `cdpr gcode plan`, PlatformSetpoint synchronised to DriveState) until cdpr-trajectory exists.
 //
-// ROMP, the seed's test trajectory (cells.md: A -> B -> arc C -> D -> E and back, 60 s), loads
+// ROMP, the seed's test trajectory (docs/design/cells.md "Test trajectories": A -> B -> arc C -> D -> E and back, 60 s), loads
 // MPNC, MP, MPM1, MPM2 x PC1/PC2/PC3 x PD/SML; the first 12 s (lift A -> B and the start of the
 // arc) for every combination, the full 60 s for PC1-SML and PC2-SML with MPM2 (the convergence).
 // The sim starts as these architectures (no elastic compensation) hold the cell: the motors at
@@ -527,10 +527,10 @@ TEST(ClosedLoopRowc, Tc2SotdaKeepsTheTensionsInsideTheBoundsAlongTheTestLineWith
   EXPECT_LE(recorder.tension_max.maxCoeff(), cell.tension.max) << recorder.tension_max.transpose();
 }
 
-// SOTDA versus the barycenter (reference-results.md, ROWC): under the jet's 30 N along y, the
+// SOTDA versus the barycenter (docs/design/reference-results.md "Stiffness-oriented distribution"): under the jet's 30 N along y, the
 // stiffness-oriented selection (nu = 0.9) lowers the lateral displacement of the platform compared
 // to nu = 0 (the barycenter method), measured on SimTruth along the test line's cleaning stroke.
-// The core model predicts -1.6 % at this cell's t_max (README, "Seed effects"); the seed -5.5 %.
+// The core model predicts -1.6 % at this cell's t_max (docs/results.md "Seed effects reproduced (core models)"); the seed -5.5 %.
 struct JetRun {
   double lateral_mean = 0.0;  // [m]
   double lateral_max = 0.0;   // [m]

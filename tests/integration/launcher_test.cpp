@@ -1,5 +1,5 @@
 // deploy/run's launcher (cdpr-launch) as a real process: it starts every service of the cell,
-// runs a program in lockstep, writes the report with the keys the README documents, and stops
+// runs a program in lockstep, writes the report with the keys docs/running.md documents, and stops
 // everything; a rejected program and a bad cell file end the run with their errors and exit codes;
 // Ctrl-C (SIGINT) stops an interactive run cleanly with no process left behind.
 

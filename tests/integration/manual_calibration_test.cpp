@@ -192,7 +192,7 @@ TEST(ManualCalibration, RompRecordsPretensionsOnTheHomeStopsThroughControl) {
   const CableVector rho = length_per_radian(cell);
   // The encoders at home agree with the elastic cable model for the recorded tensions: the
   // unstrained length s = g / (1 + t / (E S)) (g: dead length + IGM length at home), so
-  // q_home = q_home,cell + (s_home - s) / (r_w / N) (model.md, plant.hpp).
+  // q_home = q_home,cell + (s_home - s) / (r_w / N) (docs/design/model.md "Elastic cables", plant.hpp).
   CableGeometry geometry;
   geometry.reset(cell);
   ASSERT_EQ(compute_cable_geometry(cell, cell.kinematic_model, cell.home, geometry), GeometryStatus::kOk);

@@ -1,8 +1,8 @@
-// The seed's experiments (reference-results.md) as scenario tests of the whole cell: each run is
+// The seed's experiments (docs/design/reference-results.md) as scenario tests of the whole cell: each run is
 // deploy/run's launcher in lockstep (every service a process, the sim waiting for each of them
 // every cycle) with the report JSON it writes; the assertions are the effects the seed measured,
 // with tolerances for a simulator that is not the prototype. The figures go into the test
-// summaries (tests/integration/results/Scenarios.*.json) and the README's table.
+// summaries (tests/integration/results/Scenarios.*.json) and the table of docs/results.md.
 
 #include <gtest/gtest.h>
 
@@ -64,7 +64,7 @@ double max_of(const nlohmann::json& values) {
   return m;
 }
 
-// PCE versus PC2+ (reference-results.md, position control): with the total mass known, the
+// PCE versus PC2+ (docs/design/reference-results.md "Position control"): with the total mass known, the
 // platform sinks with the payload through the cable elasticity (seed: about 10 mm per 100 kg,
 // 15-20 mm spread over 366 / 488 / 615 kg); PCE's elongation compensation keeps the height within
 // about 4 mm. Height error = SimTruth z minus the setpoint z, mean over the second half of the
@@ -109,7 +109,7 @@ TEST(Scenarios, PceKeepsThePlatformHeightAcrossLoadsPc2PlusSinks) {
   EXPECT_GT(pc2p_spread, 3.0 * pce_spread);
 }
 
-// Joint errors of the PD family (reference-results.md): PC1-PD's static error grows with the load;
+// Joint errors of the PD family (docs/design/reference-results.md "Position control"): PC1-PD's static error grows with the load;
 // PC2 (platform mass only) removes part of it; PC3-PD (estimated mass) is the most accurate PD
 // variant. Largest motor error over the second half of the test trajectory [deg].
 TEST(Scenarios, JointErrorsOfThePdFamilyFollowTheSeed) {

@@ -281,7 +281,7 @@ TEST(TrajectoryService, RowcTestLineRunsToCompletionAndTheTruthFollows) {
   EXPECT_NEAR(rig.last_truth.position[0], 1.5, 0.005);
   const double mean = rig.sum_tracking_error / static_cast<double>(std::max<std::uint64_t>(rig.tracking_samples, 1));
   // ROWC TC1 along the line: measured 20.3 mm max, 3.9 mm mean on a quiet machine, 38 mm max on a
-  // loaded one (setpoints that reach control late are held: the one-clock gap of the README).
+  // loaded one (setpoints that reach control late are held: the one-clock gap, docs/design/architecture.md "One clock").
   EXPECT_LT(rig.max_tracking_error, 0.06) << "[m] |SimTruth - setpoint| max";
   summary["cell"] = "rowc";
   summary["program_cycles"] = end_cycle - start_cycle;

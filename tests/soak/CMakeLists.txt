@@ -19,7 +19,7 @@ add_test(NAME soak.rowc_cleaning_realtime
 # Disabled: the 2-core test VM stalls threads for longer than the 10 ms DriveCommand deadline
 # several times a minute (timer_jitter beside the soak: a SCHED_FIFO thread woke up to 29.6 ms
 # late, 15 times over 10 ms in 12 s), so a realtime cell there ends in a safety stop within the
-# first minute, whatever the services do (README "Open points"). The ROWC raster itself runs to
+# first minute, whatever the services do (docs/open-points.md). The ROWC raster itself runs to
 # completion (lockstep, and ControlCycleClosedLoop.RowcCleaningRaster...). Run it on the cell PC with
 # `bash tests/soak/soak_test.sh build/services/launcher/cdpr-launch /tmp/soak 600 [timer_jitter]`.
 set_tests_properties(soak.rowc_cleaning_realtime PROPERTIES LABELS soak TIMEOUT 1200 RUN_SERIAL TRUE DISABLED TRUE)

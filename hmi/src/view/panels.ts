@@ -197,7 +197,7 @@ export class SafetyPanel {
 
 // ---------------------------------------------------------------------------------------------
 
-/** Maintainer only: the guided manual calibration at the home stops (calibration.md). */
+/** Maintainer only: the guided manual calibration at the home stops (docs/design/calibration.md "Manual calibration"). */
 export class CalibrationPanel {
   readonly element: HTMLElement;
   private readonly state: AppState;

@@ -31,7 +31,7 @@ namespace dds = runtime::dds;
 namespace {
 
 constexpr dds::WaitSet::Token kStopToken = 1;
-constexpr std::uint64_t kSetpointStaleCycles = 5;  // architecture.md: PlatformSetpoint deadline
+constexpr std::uint64_t kSetpointStaleCycles = 5;  // docs/design/architecture.md "Topics and QoS": PlatformSetpoint deadline
 static_assert(static_cast<int>(CalibrationRefusalCode::kMotionStarted) == cdpr_CALIBRATION_REFUSAL_MOTION_STARTED,
               "CalibrationRefusalCode mirrors idl CalibrationRefusal");
 constexpr std::uint64_t kStartTensionWaitCycles = 50;  // [cycles] ROMP: 100 ms for the first CableTension

@@ -31,7 +31,7 @@ namespace {
 
 constexpr dds::WaitSet::Token kStateToken = 1;
 constexpr dds::WaitSet::Token kStopToken = 2;
-constexpr std::uint64_t kStaleCycles = 5;        // architecture.md: deadline of 5 drive cycles
+constexpr std::uint64_t kStaleCycles = 5;        // docs/design/architecture.md "Topics and QoS": 5 drive cycles
 constexpr std::int32_t kHistoryDepth = 64;       // DriveState / CableTension samples kept between takes
 constexpr std::size_t kBatch = 16;               // samples per take
 constexpr std::size_t kTensionRing = 32;         // CableTension samples remembered by cycle

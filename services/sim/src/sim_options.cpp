@@ -138,7 +138,7 @@ void add_sim_options(CLI::App& app, SimOptions& options) {
                  "Write each cycle's DriveState-written -> DriveCommand-arrived latency to FILE at exit "
                  "(the first 10 minutes; tests/latency/drive_latency)");
   app.add_flag("--require-safety", options.require_safety,
-               "Drives enable only once a SafetyState allows it (default off until cdpr-safety exists)");
+               "Drives enable only once a SafetyState allows it (deploy/run and compose set it)");
 }
 
 }  // namespace cdpr::sim

@@ -1,7 +1,7 @@
 #pragma once
-// ROMP as described in shared/spec/cells.md, filled in code so that the calibration tests do not
+// ROMP as described in docs/design/cells.md, filled in code so that the calibration tests do not
 // depend on the cell file loader (and keep the exact spec values). The workspace box is not in
-// cells.md: it is chosen to contain the seed's 30 calibration poses with a margin.
+// docs/design/cells.md "ROMP": it is chosen to contain the seed's 30 calibration poses with a margin.
 
 #include "cdpr/model/cell_model.hpp"
 

@@ -191,7 +191,7 @@ SmlGains seed_romp_gains(double sigma_dot_filter_hz) {
   return g;
 }
 
-// Step of q_d by `step` [rad] from rest; `sign` = +1: control.md's law, -1: the seed's printed
+// Step of q_d by `step` [rad] from rest; `sign` = +1: the law of docs/design/control.md "Controllers", -1: the seed's printed
 // signs (the errors enter negated, which is the same as flipping both signs of the law).
 LoopResult run_sml(const SmlGains& gains, double step, double sign, double duration) {
   const CellModel& cell = test::cell("romp");

@@ -41,7 +41,7 @@ MassProperties body_with(double mass, const Vec3& com, const CellModel& cell) {
   return b;
 }
 
-// The ROMP test trajectory's corner points (cells.md) and the home pose.
+// The ROMP test trajectory's corner points (docs/design/cells.md "Test trajectories") and the home pose.
 std::vector<Pose> romp_trajectory_poses(const CellModel& cell) {
   const Vec3 A(-0.3, -1.4, 1.0);
   const Vec3 B = A + Vec3(0, 0, 0.2);
@@ -241,7 +241,7 @@ TEST(TensionEstimator, InvertsTheMotorDynamicsExactlyWithoutFilter) {
   options.friction_sign_speed = 0.0;  // exact sign, as the plant below
   TensionEstimator estimator(cell, options);
   const double T = options.period;
-  // Motor dynamics (model.md): I qddot = tau - (r_w/N) t - F_v qdot - F_c sign(qdot).
+  // Motor dynamics (docs/design/model.md "Motors, winches, cables"): I qddot = tau - (r_w/N) t - F_v qdot - F_c sign(qdot).
   std::mt19937 rng(4);
   std::uniform_real_distribution<double> u(20.0, 120.0);
   CableVector qdot = CableVector::LinSpaced(-2.0, 3.0);

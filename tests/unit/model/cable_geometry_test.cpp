@@ -138,7 +138,7 @@ TEST(PulleyGeometry, RompPulleysAddSeveralCentimetresAtTheWorkspaceCentre) {
   const CableGeometry pulleys = geometry_at(cell, KinematicModel::kPulleys, centre);
   for (int i = 0; i < kCableCount; ++i) {
     const double extra = pulleys.length(i) - points.length(i);
-    EXPECT_GT(extra, 0.06) << "cable " << i + 1;  // model.md: about 8-12 cm
+    EXPECT_GT(extra, 0.06) << "cable " << i + 1;  // docs/design/reference-results.md "Payload estimation": seed 8-12 cm
     EXPECT_LT(extra, 0.14) << "cable " << i + 1;
   }
 }

@@ -187,7 +187,7 @@ INSTANTIATE_TEST_SUITE_P(BothCells, EnergyOnCell,
 
 TEST(PlatformDynamics, RompHomePreTensionsAreConsistentWithGravity) {
   // At home the platform rests on mechanical stops while the small calibration torque straightens
-  // the cables (calibration.md): the cables must not lift it, the stops carry the rest of the weight,
+  // the cables (docs/design/calibration.md "Manual calibration"): the cables must not lift it, the stops carry the rest of the weight,
   // and the horizontal forces and moments of the pre-tensions nearly cancel.
   const CellModel& cell = test::cell("romp");
   CableGeometry g;

@@ -204,7 +204,7 @@ TEST(Plant, HundredKilogramsOfPayloadSinkRompByAboutTenMillimetres) {
   compute_cartesian_stiffness(cell, g, rig.eq.tension, k);
   Wrench dw = Wrench::Zero();
   dw(2) = -100.0 * 9.81;
-  const Vec6 dx = k.K.fullPivLu().solve(dw);  // delta X = K^-1 delta w (model.md)
+  const Vec6 dx = k.K.fullPivLu().solve(dw);  // delta X = K^-1 delta w (docs/design/model.md "Cartesian stiffness")
   std::printf("[plant] romp: +100 kg at the workspace centre sinks the platform by %.2f mm "
               "(linear stiffness prediction %.2f mm; seed: about 10 mm per 100 kg)\n",
               1e3 * sink, -1e3 * dx(2));
@@ -409,7 +409,7 @@ TEST(Plant, EncodersAreQuantisedToTheResolution) {
 }
 
 TEST(Plant, AnImmediateStopFromMotionShowsTravelAndATensionPeak) {
-  // Seed §5.3 (reference-results.md): STO + brakes while moving at 0.4 m/s along -y. The real cell
+  // Seed §5.3 (docs/design/reference-results.md "Emergency stop"): STO + brakes while moving at 0.4 m/s along -y. The real cell
   // showed about 7 mm of travel and tension peaks of +66 %; here the brakes engage after the
   // cell's brake delay and hold rigidly, so the figures differ, but both effects must appear.
   const CellModel& cell = plant_cell("romp");
@@ -626,7 +626,7 @@ TEST(Plant, APlateHeavierThanTheMagnetCapacityIsNotLifted) {
   EXPECT_EQ(out.truth.event_plate, 1);
   EXPECT_EQ(out.truth.attached_plate, -1);
   EXPECT_DOUBLE_EQ(out.truth.body.mass, 366.0);
-  // Two magnets (294 kg) lift it; the centre of mass of MP + M2 is off the axis (cells.md).
+  // Two magnets (294 kg) lift it; the centre of mass of MP + M2 is off the axis (docs/design/cells.md "ROMP").
   out = run(*rig.plant, magnets_on(braked(), {0, 1}), 1);
   EXPECT_EQ(out.truth.attached_plate, 1);
   EXPECT_DOUBLE_EQ(out.truth.body.mass, 615.0);
@@ -678,7 +678,7 @@ TEST(Plant, ThePlatformRestsOnAPlateInsteadOfPassingThroughIt) {
   EXPECT_EQ(out.truth.attached_plate, 0);
 }
 
-// The guided manual calibration at the home stops (calibration.md): from the hanging home
+// The guided manual calibration at the home stops (docs/design/calibration.md "Manual calibration"): from the hanging home
 // equilibrium the drives let the platform down onto the stops (torque to zero), then wind the
 // cables in with 1 N·m. The stops carry what the cables do not; each motor ends stuck by its
 // static friction after winding in, (tau - F_c) / (r_w / N) <= t < tau / (r_w / N): below the
@@ -877,7 +877,7 @@ TEST_P(PlantCells, EnergyIsConservedWithoutDampingAndFrictionWithBrakesHolding) 
   EXPECT_LT(worst, 1e-7 * kinetic0);
 }
 
-// Free motors under constant torques (potential -tau . q). The cable model of model.md (tension
+// Free motors under constant torques (potential -tau . q). The cable model of docs/design/model.md "Elastic cables" (tension
 // E S (g - s)/s at the platform, (r_w/N) t on the winch, s = s_home - (r_w/N)(q - q_home)) is
 // conservative only to first order in the strain eps = (g - s)/s: exactly,
 // dE/dt = sum_i (r_w/N) qdot_i t_i eps_i / 2. The test integrates that power (trapezoid, sampled at

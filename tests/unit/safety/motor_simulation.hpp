@@ -1,5 +1,5 @@
 #pragma once
-// One winch motor of a cell, integrated finely (model.md motor dynamics, the plant's friction
+// One winch motor of a cell, integrated finely (docs/design/model.md "Motors, winches, cables", the plant's friction
 // model): I_q qddot = tau - (r_w/N) t - F_v qdot - F_c sign(qdot), with stiction at rest
 // (|tau - (r_w/N) t| <= F_c keeps a motor at rest). The drive torque is held over each control
 // period (zero-order hold) and the cable tension t is prescribed (the platform side), so a test

@@ -11,7 +11,7 @@
 
 namespace cdpr::tda_test {
 
-// ROWC test path (cells.md): x 0.8 -> 2.2 at y 0.35, z 0.59, zero orientation.
+// ROWC test path (docs/design/cells.md "Test trajectories"): x 0.8 -> 2.2 at y 0.35, z 0.59, zero orientation.
 inline Pose rowc_path_pose(double x) {
   Pose p;
   p.position = Vec3(x, 0.35, 0.59);
@@ -23,7 +23,7 @@ inline Wrench holding_wrench(const CellModel& cell, const Pose& pose, const Wren
   return static_cable_wrench(cell.platform, pose, w_e);
 }
 
-inline Wrench jet_reaction() {  // [N] the water jet's 30 N along +y (cells.md)
+inline Wrench jet_reaction() {  // [N] the water jet's 30 N along +y (docs/design/cells.md "ROWC")
   Wrench w = Wrench::Zero();
   w(1) = 30.0;
   return w;

@@ -1,5 +1,5 @@
 // Tests of tension_distributor.hpp: every method on both cells, the SOTDA effects of the seed
-// (reference-results.md), continuity along the ROWC test path, infeasibility reporting.
+// (docs/design/reference-results.md "Stiffness-oriented distribution"), continuity along the ROWC test path, infeasibility reporting.
 
 #include "cdpr/tda/tension_distributor.hpp"
 

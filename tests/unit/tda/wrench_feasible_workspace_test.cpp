@@ -11,7 +11,7 @@
 namespace cdpr {
 namespace {
 
-// Points of the ROMP test trajectory A -> B -> C -> D -> E (cells.md), arc B-C-D sampled.
+// Points of the ROMP test trajectory A -> B -> C -> D -> E (docs/design/cells.md "Test trajectories"), arc B-C-D sampled.
 std::vector<Vec3> romp_trajectory() {
   const Vec3 A(-0.3, -1.4, 1.0), B = A + Vec3(0, 0, 0.2), C = B + Vec3(0.3, 1.4, 0.3);
   const Vec3 D = C + Vec3(0.3, 1.4, -0.3), E = D - Vec3(0, 0, 0.2);

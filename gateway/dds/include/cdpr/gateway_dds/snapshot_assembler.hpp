@@ -2,7 +2,7 @@
 // SnapshotAssembler: turns the latest DDS samples of a cell into the HMI's hmi::CellSnapshot.
 // Pure (no DDS entity, no I/O): the bridge thread calls it at the snapshot rate.
 //
-// Sources (architecture.md topic table):
+// Sources (docs/design/architecture.md "Topics and QoS"):
 //  - pose_estimate: PoseEstimate when valid and at most `pose_stale_cycles` older than DriveState
 //    (pose_source ESTIMATE); else the latest PlatformSetpoint, which is what control holds or
 //    tracks (pose_source SETPOINT); else absent (UNKNOWN). No forward kinematics here.

@@ -3,13 +3,14 @@
 // ControlCycle (cdpr/control/control_cycle.hpp) with the latest PlatformSetpoint, CableTension and
 // PayloadEstimate, and answers with DriveCommand{cycle} and ControlStatus.
 //
-// Behaviour (architecture.md, safety model):
+// Behaviour (docs/design/architecture.md "Safety chain"):
 //  - Start: the pose is found by forward kinematics from the encoders and held; the cycle is reset
 //    from the measured state (bumpless: the holding torque comes from the measured tensions).
 //  - A PlatformSetpoint for another cycle than the DriveState's (one cycle late, or ahead) is
 //    moved to the DriveState's cycle along its twist and acceleration.
-//  - A PlatformSetpoint older than 5 drive cycles (or none yet) is stale: control holds the last
-//    setpoint pose (or the start pose) at rest, and says so once in the log.
+//  - A PlatformSetpoint older than 5 drive cycles is stale: the reference comes to rest from the
+//    last one followed, along its twist at stop.deceleration_limit, and holds (stale_setpoint.hpp;
+//    before any setpoint: the start pose); control says so once in the log.
 //  - PC3: a PayloadEstimate that stops arriving leaves the last valid estimate in use (ControlCycle).
 //  - Drives: enable = true while the SafetyState (once seen) is NORMAL or STOPPING. After an STO the
 //    drives need an enable edge: control sends enable = false while DriveState reports STO (the

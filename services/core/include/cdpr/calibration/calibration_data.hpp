@@ -1,5 +1,5 @@
 #pragma once
-// The data of one self-calibration problem (calibration.md): measured cable-length changes (and
+// The data of one self-calibration problem (docs/design/calibration.md "Self-calibration"): measured cable-length changes (and
 // optionally tensions) at n static poses, the initial guess, the fixed exit coordinates and, for
 // simulated data, the truth. Plain structs: the cdpr tool reads and writes them as JSON.
 
@@ -40,7 +40,7 @@ struct SelfCalibrationData {
   std::optional<CalibrationGeometry> truth;         // simulated data only
 };
 
-// Residual count condition (calibration.md): rows >= unknowns, rows = 8 n (+ 6 per pose with
+// Residual count condition (docs/design/calibration.md "Self-calibration"): rows >= unknowns, rows = 8 n (+ 6 per pose with
 // tensions when the equilibrium is used), unknowns = (24 - fixed) + 8 + 6 n (+ 4 mass properties).
 // With 6 fixed coordinates and lengths only: 8 n >= 26 + 6 n, n >= 13.
 [[nodiscard]] int minimum_pose_count(int fixed_count, bool equilibrium, bool estimate_mass);
@@ -51,7 +51,7 @@ struct SelfCalibrationData {
 void validate(const SelfCalibrationData& data, CalibrationModel model, bool use_tensions,
               bool estimate_mass);
 
-// Seed protocol (calibration.md): the initial guess A_0 of the exit points of ROMP [m] ...
+// Seed protocol (docs/design/calibration.md "The seed's protocol"): the initial guess A_0 of the exit points of ROMP [m] ...
 [[nodiscard]] CablePoints seed_initial_exit_points();
 // ... and the 30 level poses (platform centre [m], zero orientation).
 [[nodiscard]] std::vector<Vec3> seed_pose_positions();

@@ -1,11 +1,11 @@
 #pragma once
-// Unknowns of the self-calibration (calibration.md "Self-calibration"): the exit points A_i, the
+// Unknowns of the self-calibration (docs/design/calibration.md "Self-calibration"): the exit points A_i, the
 // initial cable lengths L_i,0, optionally the platform mass and first moment, and the n poses X_j.
 // This header names them ("A3y", "L5", "m", "MSx", "X12.z", "X7.roll"), chooses the fixed exit
 // coordinates that define the base frame, and lays the free parameters out in one vector:
 //   x = [ free exit coordinates | L_1,0 .. L_8,0 | (m, MSx, MSy, MSz) | X_1 (6) .. X_n (6) ],
 // the global block first (it couples every pose), then one 6-block per pose.
-// Pose unknowns are increments [dp; dphi] with R <- exp([dphi]x) R (model.md); at R = I, dphi equals
+// Pose unknowns are increments [dp; dphi] with R <- exp([dphi]x) R (docs/design/model.md "Frames and pose"); at R = I, dphi equals
 // the roll / pitch / yaw increments, hence the names X_j.roll/pitch/yaw.
 
 #include <array>

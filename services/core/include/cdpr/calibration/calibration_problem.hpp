@@ -1,11 +1,11 @@
 #pragma once
-// Residuals and analytic Jacobian of the self-calibration (calibration.md, model.md).
+// Residuals and analytic Jacobian of the self-calibration (docs/design/calibration.md "Self-calibration").
 //
 // Length rows, one per cable and pose, weighted by 1 / length_sigma:
 //   f_ij = l_model(A_i, X_j) - (L_i,0 + dl_ij)                         (M1: IGM I, M2: IGM II)
 //   f_ij = l(1 - c_ij) - L_WA,i c_ij - (L_i,0 + dl_ij),  c_ij = (t_ij - t_1i)/(E S)   (M3)
 // i.e. M3 subtracts the elastic elongation r_ij = (l + L_WA)(t_ij - t_1i)/(E S) relative to the
-// first pose. Derivatives: dl/d(dp, dphi) = -w_i^T (model.md), dl/dA_i = +e_i: the swivel frame of
+// first pose. Derivatives: dl/d(dp, dphi) = -w_i^T (docs/design/model.md "Wrench matrix and kinematics"), dl/dA_i = +e_i: the swivel frame of
 // a pulley translates with A_i (fixed z_i, r_p), so l depends on B_i - A_i only and
 // dl/dA_i = -dl/dB_i = e_i for both IGMs (checked by finite differences in the tests).
 //

@@ -21,7 +21,7 @@
 namespace cdpr::calibration {
 
 enum class PoseSet {
-  kSeed,    // the 30 positions of calibration.md
+  kSeed,    // the seed's 30 positions (docs/design/calibration.md "The seed's protocol")
   kRandom,  // random_pose_count positions uniform in the workspace box minus random_margin
 };
 

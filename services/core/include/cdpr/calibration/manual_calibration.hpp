@@ -1,5 +1,5 @@
 #pragma once
-// Guided manual calibration at the home pose (calibration.md "Manual calibration", seed §3.2),
+// Guided manual calibration at the home pose (docs/design/calibration.md "Manual calibration", seed §3.2),
 // the procedure logic without any transport: the caller (the cdpr tool over DDS, the HMI) feeds
 // the measured tensions and motor states and applies the torque command it returns.
 //

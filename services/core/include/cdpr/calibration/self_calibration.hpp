@@ -1,5 +1,5 @@
 #pragma once
-// Levenberg-Marquardt self-calibration solver (calibration.md "Self-calibration").
+// Levenberg-Marquardt self-calibration solver (docs/design/calibration.md "Self-calibration").
 //
 // Normal equations with the block structure of the Jacobian: for unknowns x = [g; X_1 .. X_n]
 // (g = exit coordinates, initial lengths, mass properties), J^T J = [U W; W^T V] with V

@@ -1,5 +1,5 @@
 #pragma once
-// Control's guard of the direct-torque mode of the guided manual calibration (calibration.md,
+// Control's guard of the direct-torque mode of the guided manual calibration (docs/design/calibration.md "Manual calibration",
 // idl/dds/control.idl CalibrationTorque): when a maintainer tool's torque request may drive the
 // motors instead of the control law, and when control must return to position control.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// One control cycle of the real-time loop (control.md "Architectures"): desired joint motion from
+// One control cycle of the real-time loop (docs/design/control.md "Architectures"): desired joint motion from
 // the setpoint, one PD or SML controller per motor, dynamic feedforward, friction compensation,
 // cable-elongation compensation, tension distribution in the loop, torque limits.
 //
@@ -14,7 +14,7 @@
 //   PCE   PC2+ (or PC3, Options::pce_mass_source) with q_d += delta_q_E,
 //         delta_q_E = (N/r_w) delta_l_E, delta_l_E = (l_d + L_WA)(t - t_cal)/(E S), by default
 //         with t = t_d = W+ w_ff, the tensions the feedforward asks for (Options::pce_tensions).
-//         control.md names the measured tensions; fed back through a stiff position loop they
+//         The textbook PCE uses the measured tensions; fed back through a stiff position loop they
 //         form a unit-gain loop on the internal-tension modes (null(W)): a tension change
 //         changes q_d by exactly the elongation that reproduces it, so those modes integrate noise
 //         and drift (full ROMP stack, MP and MP+M1 along the test trajectory: a cable from 184 N
@@ -27,7 +27,7 @@
 //         tau = tau_tension + tau_fc + tau_J with tau_tension = (r_w/N) clamp(t_d + t_null, t_min,
 //         t_max) and tau_J = I_q qddot_d, the motor inertia of the desired joint acceleration
 //         (tau_c enters through w_c; its null-space part t_null below).
-//         tau_J is an addition to control.md's TC2: the torque that reaches the cable is tau minus
+//         tau_J is an addition to the textbook TC2: the torque that reaches the cable is tau minus
 //         the winch's inertia and friction, and TC2 is there to deliver t_d in [t_min, t_max].
 //         Without it ROWC's winches (I_q 5e-4 kg m^2, r_w/N 8 mm) take up to I_q a / rho^2 = 3.9 N
 //         of cable tension per 0.5 m/s^2 of cable acceleration (closed loop with the plant, a
@@ -99,7 +99,7 @@ struct PayloadState {
 // The tensions PCE computes the cable elongation from.
 enum class PceTensions : std::uint8_t {
   kFeedforward,  // t_d = W+ w_ff of the cycle (no feedback loop; works without force sensors)
-  kMeasured,     // low-pass measured tensions (control.md; marginal, see above)
+  kMeasured,     // low-pass measured tensions (docs/design/control.md "Architectures"; marginal)
 };
 
 struct ControlCycleOptions {

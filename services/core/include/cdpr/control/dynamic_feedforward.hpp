@@ -1,5 +1,5 @@
 #pragma once
-// Dynamic feedforward of the PC architectures (control.md):
+// Dynamic feedforward of the PC architectures (docs/design/control.md "Architectures"):
 //   w_ff  = I_p vdot_d + C v_d - w_g - w_e           (required_cable_wrench, platform_dynamics.hpp)
 //   tau_da = (r_w / N) W+ w_ff,   W+ = W^T (W W^T)^-1 (minimum-norm tensions)
 // and the friction compensation tau_fc = F_c tanh(qdot_d / v_s) + F_v qdot_d (smoothed sign,

@@ -1,5 +1,5 @@
 #pragma once
-// Desired joint motion from the platform setpoint (control.md "Desired joint motion"):
+// Desired joint motion from the platform setpoint (docs/design/control.md "Desired joint motion"):
 //   l_d = IGM(model, X_d),   q_d = q_home - (N / r_w)(l_d - l_home),   qdot_d = (N / r_w) W^T v_d,
 // with the home lengths l_home = IGM(model, cell.home) computed once (winch_kinematics.hpp
 // convention: q increases when the winch winds cable in). Allocation-free per cycle.

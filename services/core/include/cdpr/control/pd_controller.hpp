@@ -1,5 +1,5 @@
 #pragma once
-// Decentralised PD joint controller, one per motor (control.md):
+// Decentralised PD joint controller, one per motor (docs/design/control.md "Controllers"):
 //   tau_c = K_p e_q + K_d e_qdot,   e_q = q_d - q [rad],  e_qdot = qdot_d - qdot [rad/s].
 // Gains are per radian (the cell loader converts the seed's per-degree table 4.1 values once).
 // Positive tau_c winds the cable in, which raises q: the law is stable with positive gains.

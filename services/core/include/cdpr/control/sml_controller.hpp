@@ -1,5 +1,5 @@
 #pragma once
-// Balancing sliding-mode / linear controller (SML, seed §4.4.2, control.md), one per motor:
+// Balancing sliding-mode / linear controller (SML, seed §4.4.2, docs/design/control.md "Controllers"), one per motor:
 //   sigma      = e_qdot + lambda e_q                           [deg/s]
 //   sigma_dot  = low-pass( (sigma_k - sigma_{k-1}) / T )        [deg/s^2], cut-off
 //                SmlGains::sigma_dot_filter_hz (<= 0: raw difference)
@@ -7,10 +7,10 @@
 //   tau_c_dot  = K1 |sigma|^(alpha/(2-alpha)) sgn(sigma) + K2 |sigma_dot|^alpha sgn(sigma_dot)
 //   tau_c     += T tau_c_dot   (explicit Euler at the loop rate), clamped to +-torque_limit
 //                (anti-windup: the integrator never leaves the torque the drive can produce).
-// Units: the seed's gains are in degrees, motor side (cells.md table 4.2), so the joint errors
+// Units: the seed's gains are in degrees, motor side (seed table 4.2, docs/design/cells.md "ROMP"), so the joint errors
 // e_q [rad] and e_qdot [rad/s] are converted to degrees inside update(); tau_c stays in N·m.
 // Sign: with e = q_d - q the plant's input gain is negative in the seed's convention, so the
-// stable law has PLUS signs (control.md); sml_controller_test proves it in closed loop.
+// stable law has PLUS signs (docs/design/control.md "Controllers"); sml_controller_test proves it in closed loop.
 // alpha -> 0: twisting algorithm (robust); alpha -> 1: linear law tau = K2 sigma + K1 int sigma.
 // With eps_s = eps_sd = 0 (and beta >= 1/2) alpha = 0 whenever sigma, sigma_dot != 0: twisting.
 // 0/0 in the alpha terms counts as 0. Allocation-free.

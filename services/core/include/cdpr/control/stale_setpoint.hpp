@@ -1,5 +1,5 @@
 #pragma once
-// The reference cdpr-control follows while PlatformSetpoint is stale (architecture.md: control
+// The reference cdpr-control follows while PlatformSetpoint is stale (docs/design/control.md "Stops": control
 // holds on a stale setpoint). Holding the last setpoint pose at once is a velocity step from the
 // path speed to zero: the position loop then asks for the whole braking wrench in one cycle (ROWC
 // at 0.1 m/s: an infeasible tension distribution and an STO after a 12 ms gap of the trajectory

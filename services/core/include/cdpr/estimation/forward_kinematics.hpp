@@ -1,5 +1,5 @@
 #pragma once
-// Forward kinematics (model.md): the platform pose from measured cable lengths,
+// Forward kinematics (docs/design/model.md "Forward kinematics"): the platform pose from measured cable lengths,
 //   min_X  sum_i w_i (l_i(X) - l_i,geom)^2
 // by Levenberg–Marquardt with the analytic Jacobian dl/d(dp, dphi) = -W^T (increments
 // X <- (p + dp, exp([dphi]x) R)), with IGM I or II. Warm start from the previous solution, cold
@@ -11,7 +11,7 @@
 // of the cables, so the geometric length is l = l_enc + dl_E(l, t). Because dl_E is linear in l the
 // solver uses the exact residual c_i l_i(X) - d_i - l_enc,i with c_i = 1 - (t_i - t_cal,i)/(E S)_i
 // and d_i = L_WA,i (t_i - t_cal,i)/(E S)_i (no approximation of l by l_enc).
-// (model.md says "l_meas minus the elongation"; with the encoder convention above the geometric
+// (The textbook form says "l_meas minus the elongation"; with the encoder convention above the geometric
 // length is the encoder length PLUS the elongation: a cable pulled harder than at calibration is
 // longer for the same motor angle. The test proves the sign on stretched-cable lengths.)
 // Cables whose measured tension is below the slack threshold are excluded (a slack cable's length

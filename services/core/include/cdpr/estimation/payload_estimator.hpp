@@ -1,5 +1,5 @@
 #pragma once
-// Payload mass and centre of mass from cable tensions (model.md "Payload mass and centre of
+// Payload mass and centre of mass from cable tensions (docs/design/model.md "Payload mass and centre of
 // mass", seed §3): at low dynamics W t = -w_g = [-m g; -MS x g], so with g = [0, 0, -g0]
 //   m = (W t)_z / g0,   MS_y = (W t)_mx / g0,   MS_x = -(W t)_my / g0     (MS = R m s_p, F_b).
 // MS_z (the first moment along gravity) is not observable from a static wrench: the centre of

@@ -1,7 +1,7 @@
 #pragma once
 // Cable tensions for estimation, from the force sensors or from the motor torques (seed §3):
 //   t = (N / r_w) (tau - F_c sgn(qdot) - F_v qdot - I_q qddot)
-// (model.md motor dynamics I_q qddot = tau - (r_w/N) t - F_v qdot - F_c sign(qdot), solved for t).
+// (docs/design/model.md "Tensions from motor torques": I_q qddot = tau - (r_w/N) t - F_v qdot - F_c sign(qdot), solved for t).
 // sgn is the smoothed sign tanh(qdot / v_s) (v_s = friction_sign_speed; 0 = exact sign) because
 // static friction at rest is not observable: at rest the Coulomb term is dropped progressively.
 // qddot is the backward difference of qdot between calls.

@@ -1,5 +1,5 @@
 #pragma once
-// Linear elastic straight cables with dead lengths (model.md): geometric length from the winch
+// Linear elastic straight cables with dead lengths (docs/design/model.md "Elastic cables"): geometric length from the winch
 // g_i = L_WA,i + l_i, unstrained length s_i, tension t_i = max(0, E S (g_i - s_i) / s_i).
 
 #include "cdpr/model/cell_model.hpp"
@@ -15,7 +15,7 @@ namespace cdpr {
                                              const CableVector& tensions);
 
 // [N/m] axial stiffness dt/dg of each cable at lengths l and tensions t:
-// k = E S / s = (E S + t) / (L_WA + l); for t -> 0 this is model.md's E S / (l + L_WA).
+// k = E S / s = (E S + t) / (L_WA + l); for t -> 0 this is E S / (l + L_WA).
 [[nodiscard]] CableVector cable_stiffnesses(const CellModel& cell, const CableVector& lengths,
                                             const CableVector& tensions);
 

@@ -1,5 +1,5 @@
 #pragma once
-// Inverse geometric models of the cables (model.md):
+// Inverse geometric models of the cables (docs/design/model.md "Inverse geometric model II (swivel pulleys)"):
 //  - IGM I (points): the cable leaves from the fixed exit point A_i;
 //  - IGM II (2-DoF swivel pulleys): the sheave swivels about z_i through A_i and the cable leaves
 //    from the tangent point A'_i after wrapping theta_wrap around the groove of radius r_p.

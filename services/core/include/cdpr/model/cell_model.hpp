@@ -97,7 +97,7 @@ struct PdGains {
   double kd = 0.0;  // [N·m·s/rad]
 };
 
-// Sliding-mode / linear balancing controller (control.md). Errors in degrees, motor side, as in
+// Sliding-mode / linear balancing controller (docs/design/control.md "Controllers"). Errors in degrees, motor side, as in
 // the seed's tables: sigma = e_qdot + lambda e_q in [deg/s].
 struct SmlGains {
   double lambda = 0.0;          // [1/s]

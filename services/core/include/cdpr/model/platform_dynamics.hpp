@@ -1,5 +1,5 @@
 #pragma once
-// Rigid-platform dynamics at the reference point P (model.md "Dynamics"):
+// Rigid-platform dynamics at the reference point P (docs/design/model.md "Dynamics"):
 //   W t - I_p vdot - C v + w_e + w_g = 0,  v = [pdot; omega] in F_b,
 // with MS = R m s_p, I_P = R I_G R^T - [MS]x[MS]x / m,
 //   I_p = [ m I3, -[MS]x ; [MS]x, I_P ],  C v = [ [w]x[w]x MS ; [w]x I_P w ],  w_g = [ m g ; MS x g ].

@@ -1,5 +1,5 @@
 #pragma once
-// The water jet's reaction while it builds up and decays (cells.md "ROWC"; cell file
+// The water jet's reaction while it builds up and decays (docs/design/cells.md "ROWC"; cell file
 // water_jet.ramp_s): after the jet is switched on the reaction grows linearly from zero to
 // cell.water_jet.reaction within `ramp` [s] (valve opening, pump pressure), and after it is switched
 // off it falls linearly back to zero within the same time. ramp = 0: a step. The plant (cdpr-sim)

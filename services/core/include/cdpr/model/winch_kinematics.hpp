@@ -1,5 +1,5 @@
 #pragma once
-// Motors, gearboxes and winches (model.md "Motors, winches, cables"): the motor angle q_i
+// Motors, gearboxes and winches (docs/design/model.md "Motors, winches, cables"): the motor angle q_i
 // increases when the winch winds cable in,
 //   l_i = l_i,home - (r_w / N) (q_i - q_i,home),   qdot = (N / r_w) W^T v,   tau_i = (r_w / N) t_i.
 

@@ -4,7 +4,7 @@
 // magnets and plates, water jet, tool axis, fault injection), configured only by the CellModel.
 // The cdpr-sim service calls Plant::step() once per control period.
 //
-// Physics (model.md):
+// Physics (docs/design/model.md "The plant"):
 //  - platform: W t - I_p vdot - C v + w_e + w_g = 0 for the body platform + payload + carried
 //    plate (combine()), v = [pdot; omega] in F_b;
 //  - cables: g_i = L_WA,i + l_i(X) (IGM of the physics model), s_i = s_home,i - (r_w/N)(q_i -
@@ -39,7 +39,7 @@
 //    over the footprint, for penetrations up to contact_tolerance, so the platform rests on a plate
 //    instead of passing through it. Stiffness and damping come from the options (defaults from the
 //    substep: contact frequency 0.1 / h, damping ratio 0.7 for the empty platform).
-//  - home stops (Options::home_stops, calibration.md "Manual calibration"): centring seats the
+//  - home stops (Options::home_stops, docs/design/calibration.md "Manual calibration"): centring seats the
 //    platform rests on at the cell's home pose, modelled near it only (P within
 //    kHomeStopCapture horizontally of the home position and at most kHomeStopDepth below it): a
 //    unilateral spring-damper on the depth of P below the home height gives the normal force N;
@@ -55,7 +55,7 @@
 // max()) are decided at substep boundaries. Stability and order are proven by tests (energy bound
 // without damping and friction, energy decay with damping, fourth-order convergence).
 // Energy note: with the motors locked the lossless model is exactly conservative. With free
-// motors, model.md's cable model (E S (g - s)/s at the platform, (r_w/N) t on the winch,
+// motors, the cable model of docs/design/model.md "Elastic cables" (E S (g - s)/s at the platform, (r_w/N) t on the winch,
 // s linear in q) is conservative only to first order in the strain eps = (g - s)/s:
 // dE/dt = sum (r_w/N) qdot_i t_i eps_i / 2 (about 1e-3 relative); the tests check that balance.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// Cable-failure detection (control.md "Stops", seed §5.1): a sudden tension loss, as opposed to a
+// Cable-failure detection (docs/design/control.md "Stops", seed §5.1): a sudden tension loss, as opposed to a
 // slack alarm (tension below the slack limit, whatever the history) and to a slow decrease.
 //
 // A cable fails at sample k when

@@ -1,6 +1,6 @@
 #pragma once
 // Cable tensions from the drives, for the supervision of cells without force sensors (ROWC): the
-// motor model of model.md, I_q qddot = tau - (r_w/N) t - F_v qdot - F_c sign(qdot), solved for
+// motor model (docs/design/model.md "Tensions from motor torques"), I_q qddot = tau - (r_w/N) t - F_v qdot - F_c sign(qdot), solved for
 // the cable tension,
 //     t_i = (N / r_w)_i (tau_i - F_c,i s(qdot_i) - F_v,i qdot_i - I_q,i qddot_i),
 // with tau the measured drive torque (DriveState.torque_measured: the torque applied over the

@@ -1,5 +1,5 @@
 #pragma once
-// The vocabulary of the safety supervision (architecture.md "Safety model", idl/dds/safety.idl):
+// The vocabulary of the safety supervision (docs/design/architecture.md "Safety chain", idl/dds/safety.idl):
 // state, stop category, drive action, the typed cause record and its words for the operator.
 //
 // Every enumeration that has an IDL twin mirrors it 1:1 in the same order, so the DDS wrapper

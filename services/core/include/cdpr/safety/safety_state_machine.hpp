@@ -1,5 +1,5 @@
 #pragma once
-// The stop state machine of cdpr-safety (architecture.md "Safety model"), as a pure function of
+// The stop state machine of cdpr-safety (docs/design/architecture.md "Safety chain"), as a pure function of
 // its inputs: no DDS, no I/O, no clock of its own, allocation-free update().
 //
 //   NORMAL --cause (SS1)--> STOPPING --at rest for rest_hold--> STOPPED
@@ -66,8 +66,8 @@ inline constexpr std::int64_t kNeverSeen = std::numeric_limits<std::int64_t>::mi
 
 struct SafetyOptions {
   // Topic deadlines [s] (index SafetyTopic). from_cell: DriveState, DriveCommand, PlatformSetpoint,
-  // CableTension, ControlStatus 5 cycles (architecture.md: deadline 5 cycles; 10 ms at 500 Hz),
-  // PayloadEstimate and PoseEstimate 100 ms, TeleopCommand 200 ms (architecture.md).
+  // CableTension, ControlStatus 5 cycles (docs/design/architecture.md "Topics and QoS": 10 ms at 500 Hz),
+  // PayloadEstimate and PoseEstimate 100 ms, TeleopCommand 200 ms (docs/design/architecture.md "Topics and QoS").
   std::array<double, kSafetyTopicCount> topic_deadline{};
   std::array<bool, kSafetyTopicCount> topic_monitored{};  // from_cell: all; CableTension only
                                                           // with force sensors

@@ -1,5 +1,5 @@
 #pragma once
-// Feasible polygon of a redundancy-2 tension distribution (control.md, Gouttefarde et al. 2015):
+// Feasible polygon of a redundancy-2 tension distribution (docs/design/control.md "Tension distribution", Gouttefarde et al. 2015):
 //   P = { lambda in R^2 : t_min <= t_p + N lambda <= t_max },
 // with t_p the particular solution of W t = w and N an orthonormal 8 x 2 basis of null(W).
 // P is the intersection of eight slabs (one per cable), hence a convex polygon with at most

@@ -1,5 +1,5 @@
 #pragma once
-// Stiffness-oriented tension distribution (SOTDA, control.md §4, seed ROWC chapter): among
+// Stiffness-oriented tension distribution (SOTDA, docs/design/control.md "Tension distribution", seed ROWC chapter): among
 // candidate points lambda of the feasible polygon choose the one minimising the displacement of
 // the platform along a disturbance direction d under a small probe wrench dw:
 //   criterion(lambda) = | d^T dp(lambda) |,   dX = [dp; dphi] = K(t_p + N lambda)^-1 dw,

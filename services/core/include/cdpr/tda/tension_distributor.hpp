@@ -1,6 +1,6 @@
 #pragma once
-// Tension distribution W t = w, t_min <= t <= t_max for 8 cables and 6 DoF (control.md §"Tension
-// distribution"): pseudo-inverse, closed form (Pott) and its improved variant, barycenter of the
+// Tension distribution W t = w, t_min <= t <= t_max for 8 cables and 6 DoF (docs/design/control.md "Tension distribution";
+// pseudo-inverse, closed form (Pott) and its improved variant, barycenter of the
 // feasible polygon (BM), and stiffness-oriented (SOTDA) with the intermediate solution
 //   lambda = lambda_BM + nu (lambda_SO - lambda_BM).
 //

@@ -1,6 +1,6 @@
 #pragma once
 // Decomposition of W t = w (6 x 8) into the minimum-norm particular solution t_p = W+ w and an
-// orthonormal basis N of null(W), so that every solution is t = t_p + N lambda (control.md §3).
+// orthonormal basis N of null(W), so that every solution is t = t_p + N lambda (docs/design/control.md "Tension distribution").
 //
 // Continuity: null(W) is a 2-D subspace and any rotation or reflection of a basis is another
 // basis. NullSpaceTracker keeps the basis of its previous call and returns the basis of the new

@@ -1,5 +1,5 @@
 #pragma once
-// The seed's test trajectories as built-in programs (cells.md), under the names
+// The seed's test trajectories as built-in programs (docs/design/cells.md "Test trajectories"), under the names
 //   romp-test-trajectory  ROMP A -> E -> A (60 s), each segment a rest-to-rest s-curve
 //   rowc-test-line        ROWC straight line x 0.8 -> 2.2 m at 0.1 m/s, 0.2 m/s^2
 //   rowc-cleaning         ROWC raster with tool-axis depths and the jet on while cleaning

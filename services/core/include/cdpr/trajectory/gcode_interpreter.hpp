@@ -1,5 +1,5 @@
 #pragma once
-// RS-274/NGC subset of control.md (LinuxCNC spelling) -> canonical plan steps (motion_planner.hpp).
+// RS-274/NGC subset (docs/design/control.md "Trajectories"; LinuxCNC spelling) -> canonical plan steps (motion_planner.hpp).
 //
 // Words: G0 G1 G2 G3 (I J K centre offsets, always relative to the start, or R: R > 0 the short
 // arc, R < 0 the long one; helical motion along the plane normal allowed), G4 P<seconds>,

@@ -1,6 +1,6 @@
 #pragma once
 // Seven-phase jerk-limited ("s-curve") profiles of one scalar, in the spirit of Ruckig's
-// InputParameter / OutputParameter (control.md "Trajectories").
+// InputParameter / OutputParameter (docs/design/control.md "Trajectories").
 //
 // Phases: [+j, 0, -j] (velocity change to the cruise velocity v_c), cruise, [-j, 0, +j] (velocity
 // change to the end state); the signs flip when a change is a deceleration. Every phase has a

@@ -1,5 +1,5 @@
 #pragma once
-// Soft-stop (SS1) decelerations, control.md "Stops":
+// Soft-stop (SS1) decelerations, docs/design/control.md "Stops":
 //  (a) fixed window T: two constant-jerk phases of T/2 each taking (v0, a0) to (0, 0) in exactly
 //      T: a_mid = -2 v0 / T - a0 / 2, j1 = 2 (a_mid - a0) / T, j2 = -2 a_mid / T. From a0 = 0 the
 //      travel is v0 T / 2 (0.4 m/s in 0.5 s: 100 mm) with a peak deceleration 2 v0 / T.

@@ -1,5 +1,5 @@
 #pragma once
-// Joystick teleoperation (control.md): a normalized twist in [-1, 1] per axis (F_b: vx vy vz wx wy
+// Joystick teleoperation (docs/design/control.md "Teleoperation"): a normalized twist in [-1, 1] per axis (F_b: vx vy vz wx wy
 // wz) scaled to the configured speeds and tracked by an online jerk-limited velocity generator,
 // one per axis: every cycle the time-optimal velocity change (v, a) -> (v*, 0) under (a_max,
 // j_max) is recomputed (s_curve.hpp velocity_change) and followed for dt, so the tracking is

@@ -3,7 +3,7 @@
 // (cdpr/safety/safety_state_machine.hpp) once per DriveState with the latest samples of the
 // supervised topics, publishes SafetyState and serves SafetyRequest (e-stop, reset, acknowledge).
 //
-// Inputs (architecture.md topic table):
+// Inputs (docs/design/architecture.md "Topics and QoS"):
 //  - DriveState (every cycle, the one clock): drive enable / brake / STO, motor speeds, drive
 //    faults. DRIVE_FAULT_OVERCURRENT is NOT a fault (cdpr-sim sets it while a torque command is
 //    clamped). DRIVE_FAULT_COMMAND_WATCHDOG (rising edge) is reported as the drives' own

@@ -17,8 +17,9 @@
 //    AND older than safety_deadline_cycles on the drive clock (both must agree, so that neither a
 //    lockstep run faster than real time nor a slow one trips falsely; in realtime they coincide);
 //  - with require_safety, no SafetyState seen yet: STO is reported and the drives cannot enable.
-// Policy before a safety service has ever been seen (require_safety = false, the default until
-// cdpr-safety exists): only the command watchdog applies.
+// Without require_safety (the library default, for tests that run the drives without cdpr-safety;
+// deploy/run and compose pass --require-safety): only the command watchdog applies until a
+// SafetyState is seen.
 // STO is also reported (not latched) while DISABLED and safety does not allow motion.
 // Recovery from TRIPPED needs an enable edge: a fresh enable = false, then enable = true.
 

@@ -20,7 +20,7 @@
 //   --start-pose x,y,z,r,p,y     start pose [m, m, m, deg, deg, deg] (default: the cell's home)
 //   --seed N                     noise seed (default: the cell's simulation.seed)
 //   --require-safety             drives may only be enabled once a SafetyState allows it (default
-//                                off until cdpr-safety exists; see drive_supervisor.hpp)
+//                                off, for tests without cdpr-safety; deploy/run and compose set it)
 
 #include <chrono>
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// The client side of the guided manual calibration against a running cell (calibration.md), shared
+// The client side of the guided manual calibration against a running cell (docs/design/calibration.md "Manual calibration"), shared
 // by `cdpr calibrate manual` and the gateway's maintainer command: feeds the procedure
 // (cdpr/calibration/manual_calibration.hpp) from DriveState, CableTension and ControlStatus and
 // checks cdpr-control's answers to its CalibrationTorque requests (idl/dds/control.idl,

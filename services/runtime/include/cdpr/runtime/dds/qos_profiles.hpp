@@ -1,5 +1,5 @@
 #pragma once
-// QoS profiles of the product's topics (architecture.md, topic table), with deadlines expressed
+// QoS profiles of the product's topics (docs/design/architecture.md "Topics and QoS"), with deadlines expressed
 // in drive cycles of the cell rate.
 //
 // | topic                         | reliability | durability      | history       | deadline        | liveliness lease |

@@ -1,5 +1,5 @@
 #pragma once
-// TopicKind: the topics of the product (architecture.md, topic table) and their DDS names.
+// TopicKind: the topics of the product (docs/design/architecture.md "Topics and QoS") and their DDS names.
 
 #include <array>
 #include <cstdint>

@@ -1,6 +1,6 @@
 #pragma once
 // CLOCK_MONOTONIC in nanoseconds, and absolute sleeps on it. Wall-clock time never shapes motion
-// (architecture.md, "One clock"); these are for pacing and measuring compute time.
+// (docs/design/architecture.md "One clock"); these are for pacing and measuring compute time.
 
 #include <cstdint>
 
