@@ -1,6 +1,8 @@
 #!/usr/bin/env node
 // Takes the HMI screenshot of the README (docs/images/hmi.png) from a running cell:
 //   CDPR_SKIP_BUILD=1 ./deploy/run romp --port 8790 --domain 41 &        (prints "HMI: URL")
+//   (add --lockstep on a loaded machine, where realtime drive deadlines trip; docs/images/hmi.png
+//   was taken so, the cell at rest at its home pose)
 //   node docs/images/hmi_screenshot.mjs --url URL --out docs/images/hmi.png
 // Chromium headless (the system's, through hmi/node_modules/playwright-core) at 1600 x 1000; waits
 // until the gateway is connected, the cell's data has arrived and the 3D view shows the cell.

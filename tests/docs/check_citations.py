@@ -12,6 +12,7 @@ Usage: check_citations.py [--root DIR] | --self-test.  Exit 0 when clean, 1 with
 problem ("FILE:LINE: message").
 """
 import argparse
+import os
 import pathlib
 import re
 import sys
@@ -45,21 +46,24 @@ def source_files(root: pathlib.Path):
     if (root / "CMakeLists.txt").is_file():
         yield root / "CMakeLists.txt"
     for top in tops:
-        for path in sorted(top.rglob("*")):
-            if not path.is_file() or SKIPPED_DIRS.intersection(path.relative_to(root).parts):
-                continue
-            if path.resolve() == SELF or path.stat().st_size > 2_000_000:
-                continue
-            data = path.read_bytes()
-            if b"\0" in data:
-                continue  # binary
-            yield path
+        for directory, subdirs, files in os.walk(top):
+            subdirs[:] = sorted(d for d in subdirs if d not in SKIPPED_DIRS)
+            for name in sorted(files):
+                path = pathlib.Path(directory, name)
+                if not path.is_file() or path.resolve() == SELF or path.stat().st_size > 2_000_000:
+                    continue
+                if b"\0" in path.read_bytes():
+                    continue  # binary
+                yield path
 
 
-def check(root: pathlib.Path) -> list[str]:
+def check(root: pathlib.Path, counts: dict | None = None) -> list[str]:
     problems: list[str] = []
     heading_cache: dict[pathlib.Path, set[str]] = {}
+    counts = counts if counts is not None else {}
+    counts.update(files=0, citations=0)
     for path in source_files(root):
+        counts["files"] += 1
         rel = path.relative_to(root)
         lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
         for number, line in enumerate(lines, start=1):
@@ -69,6 +73,7 @@ def check(root: pathlib.Path) -> list[str]:
                     continue
                 name = token.rsplit("/", 1)[-1][: -len(".md")]
                 where = f"{rel}:{number}"
+                counts["citations"] += 1
                 if name in DESIGN_PAGES and token != f"docs/design/{name}.md":
                     problems.append(f"{where}: cites '{token}'; design pages are cited as "
                                     f"docs/design/{name}.md")
@@ -137,13 +142,18 @@ def main() -> int:
     args = parser.parse_args()
     if args.self_test:
         return self_test()
-    problems = check(args.root.resolve())
+    counts: dict = {}
+    problems = check(args.root.resolve(), counts)
+    if counts["files"] < 100 or counts["citations"] == 0:
+        problems.append(f"{args.root}: {counts['files']} files, {counts['citations']} page citations "
+                        "scanned: not the repository's sources")
     for p in problems:
         print(p)
     if problems:
         print(f"{len(problems)} citation problem(s)")
         return 1
-    print("every cited documentation page and section exists")
+    print(f"{counts['files']} files, {counts['citations']} page citations: every cited "
+          "documentation page and section exists")
     return 0
 
 
