@@ -280,7 +280,7 @@ function resumeText(safety: SafetyStatus | null | undefined, canReset: boolean):
 
 // ---------------------------------------------------------------------------------------------
 
-/** Maintainer only: the guided manual calibration at the home stops (calibration.md). */
+/** Maintainer only: the guided manual calibration at the home stops (docs/design/calibration.md "Manual calibration"). */
 export class CalibrationPanel {
   readonly element: HTMLElement;
   private readonly state: AppState;
