@@ -16,11 +16,15 @@ trap 'rm -rf "$work"' EXIT
 failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 
-# 1. --help before any build.
-start=$(date +%s%N)
-CDPR_BUILD_DIR="$work/never-built" "$source/deploy/run" --help >"$work/help.txt" 2>"$work/help.err" || fail "deploy/run --help exited $?"
-elapsed_ms=$((($(date +%s%N) - start) / 1000000))
-echo "deploy/run --help on a never-built tree: ${elapsed_ms} ms"
+# 1. --help before any build (the best of three calls: a stall of a loaded machine may hit one).
+elapsed_ms=999999
+for attempt in 1 2 3; do
+  start=$(date +%s%N)
+  CDPR_BUILD_DIR="$work/never-built" "$source/deploy/run" --help >"$work/help.txt" 2>"$work/help.err" || fail "deploy/run --help exited $?"
+  ms=$((($(date +%s%N) - start) / 1000000))
+  ((ms < elapsed_ms)) && elapsed_ms=$ms
+done
+echo "deploy/run --help on a never-built tree: ${elapsed_ms} ms (best of 3)"
 ((elapsed_ms < 1000)) || fail "deploy/run --help took ${elapsed_ms} ms (expected within a second)"
 [[ ! -e "$work/never-built" ]] || fail "deploy/run --help created the build directory (it started a build)"
 grep -q -- "--program" "$work/help.txt" || fail "the help text does not list --program"

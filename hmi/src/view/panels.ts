@@ -274,7 +274,10 @@ function causeMeta(d: SafetyCauseDetail, receivedMs: number): string {
 function resumeText(safety: SafetyStatus | null | undefined, canReset: boolean): string {
   if (!safety || safety.state === "SAFETY_STATE_OPERATIONAL" || !safety.latched) return "";
   const who = canReset ? "you (maintainer) can reset" : "a maintainer resets";
-  if (!safety.reset_allowed) return `To resume: the causes marked "still present" must clear, then ${who}.`;
+  if (safety.state === "SAFETY_STATE_STOPPING") return `To resume: the cell brakes to rest first; then ${who} once every cause has cleared.`;
+  const present = (safety.cause_details ?? []).some((d) => d.active);
+  if (!safety.reset_allowed && present) return `To resume: the causes marked "still present" must clear, then ${who}.`;
+  if (!safety.reset_allowed) return `To resume: wait until the stop has completed, then ${who}.`;
   return `To resume: every cause has cleared; ${who} with "Reset safety".`;
 }
 
