@@ -11,7 +11,7 @@ packages=(
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   cyclonedds-dev cyclonedds-tools
   libboost-dev
-  libpng-dev
+  libpng-dev libzstd-dev liblz4-dev
   openssl iproute2 procps
   clang libclang-rt-14-dev
 )

@@ -1,2 +1,3 @@
 add_subdirectory(proto)
+add_subdirectory(foxglove)
 cdpr_add_subdirectory_if_present(dds)

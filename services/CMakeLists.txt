@@ -1,5 +1,6 @@
 add_subdirectory(core)
 add_subdirectory(runtime)
+add_subdirectory(foxglove)
 foreach(service sim control trajectory estimation safety recorder launcher tools)
   cdpr_add_subdirectory_if_present(${service})
 endforeach()

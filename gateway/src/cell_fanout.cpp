@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+
 #include "websocket_session.hpp"
 
 namespace cdpr::gateway {
@@ -11,7 +13,9 @@ using namespace net_detail;
 CellFanout::CellFanout(asio::io_context& io, ServerContext& context)
     : context_(context), strand_(asio::make_strand(io)), timer_(strand_),
       period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-          std::chrono::duration<double>(1.0 / context.options.snapshot_rate))) {}
+          std::chrono::duration<double>(1.0 / context.options.snapshot_rate))),
+      // The scene's static entities about once a second for late subscribers.
+      foxglove_(static_cast<std::uint32_t>(std::max(1.0, context.options.snapshot_rate))) {}
 
 void CellFanout::start() {
   asio::dispatch(strand_, [self = shared_from_this()] {
@@ -83,8 +87,17 @@ void CellFanout::fan_out_snapshot() {
   snapshot.mutable_teleop()->set_lease_held(lease.held);
   snapshot.mutable_teleop()->set_lease_holder(lease.holder_name);
   const auto payload = std::make_shared<const std::string>(snapshot.SerializeAsString());
-  for (const auto& session : context_.sessions.sessions()) {
+  const auto sessions = context_.sessions.sessions();
+  for (const auto& session : sessions) {
     session->deliver(ServerChannel::snapshot, payload, snapshot.stamp_ns());
+  }
+  const auto geometry = context_.hub.geometry();
+  const auto program = context_.hub.program();
+  for (const auto& foxglove_payload : foxglove_.update(snapshot, geometry.value.get(), geometry.version,
+                                                       program.value.get(), program.version)) {
+    for (const auto& session : sessions) {
+      session->deliver(foxglove_payload.channel, foxglove_payload.bytes, snapshot.stamp_ns());
+    }
   }
 }
 

@@ -6,13 +6,15 @@
 
 #include "beast.hpp"
 #include "cdpr/gateway/channel_catalog.hpp"
+#include "foxglove_channels.hpp"
 #include "server_context.hpp"
 
 namespace cdpr::gateway {
 
 // The periodic task that moves cell data from the CellDataHub to the sessions, at the snapshot
-// rate: new snapshot (decimated: only the newest is sent), changed geometry and program, queued
-// part events; it also expires a stale teleop lease. Runs on its own strand; never blocks on a
+// rate: new snapshot (decimated: only the newest is sent) with the Foxglove channels derived from
+// it (foxglove_channels.hpp), changed geometry and program, queued part events; it also expires a
+// stale teleop lease. Runs on its own strand; never blocks on a
 // session (each delivery is posted to the session's strand).
 class CellFanout : public std::enable_shared_from_this<CellFanout> {
 public:
@@ -39,6 +41,7 @@ private:
   std::uint64_t sent_geometry_version_ = 0;
   std::uint64_t sent_program_version_ = 0;
   std::uint64_t reported_dropped_part_events_ = 0;
+  FoxgloveChannels foxglove_;
 };
 
 } // namespace cdpr::gateway

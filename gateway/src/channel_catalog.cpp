@@ -3,11 +3,16 @@
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/descriptor.pb.h>
 
+#include <map>
+#include <mutex>
 #include <set>
 #include <stdexcept>
 
 #include "cdpr/gateway/base64.hpp"
 #include "cdpr/proto/hmi.pb.h"
+#include "foxglove/FrameTransforms.pb.h"
+#include "foxglove/PoseInFrame.pb.h"
+#include "foxglove/SceneUpdate.pb.h"
 
 namespace cdpr::gateway {
 namespace {
@@ -25,26 +30,32 @@ void add_with_dependencies(const google::protobuf::FileDescriptor* file, std::se
   file->CopyTo(set.add_file());
 }
 
-std::string build_descriptor_set() {
+std::string build_descriptor_set(const google::protobuf::FileDescriptor* file) {
   google::protobuf::FileDescriptorSet set;
   std::set<std::string> added;
-  add_with_dependencies(hmi::CellSnapshot::descriptor()->file(), added, set);
+  add_with_dependencies(file, added, set);
   std::string bytes;
   if (!set.SerializeToString(&bytes)) {
-    throw std::logic_error("hmi.proto: the FileDescriptorSet cannot be serialized");
+    throw std::logic_error(file->name() + ": the FileDescriptorSet cannot be serialized");
   }
   return bytes;
 }
 
 } // namespace
 
-const std::array<ServerChannelInfo, 5>& server_channels() {
-  static const std::array<ServerChannelInfo, 5> channels{{
+const std::array<ServerChannelInfo, kServerChannelCount>& server_channels() {
+  static const std::array<ServerChannelInfo, kServerChannelCount> channels{{
       {ServerChannel::snapshot, "/cell/snapshot", hmi::CellSnapshot::descriptor()},
       {ServerChannel::geometry, "/cell/geometry", hmi::CellGeometry::descriptor()},
       {ServerChannel::program, "/cell/program", hmi::ProgramText::descriptor()},
       {ServerChannel::parts, "/cell/parts", hmi::PartEvent::descriptor()},
       {ServerChannel::session, "/gateway/session", hmi::SessionState::descriptor()},
+      {ServerChannel::transforms, "/tf", ::foxglove::FrameTransforms::descriptor()},
+      {ServerChannel::scene, "/cell/scene", ::foxglove::SceneUpdate::descriptor()},
+      {ServerChannel::pose_estimate, "/cell/pose_estimate", ::foxglove::PoseInFrame::descriptor()},
+      {ServerChannel::pose_setpoint, "/cell/pose_setpoint", ::foxglove::PoseInFrame::descriptor()},
+      {ServerChannel::safety, "/cell/safety", hmi::SafetyStatus::descriptor()},
+      {ServerChannel::motion, "/cell/motion", hmi::MotionStatus::descriptor()},
   }};
   return channels;
 }
@@ -89,8 +100,19 @@ std::optional<ClientTopicInfo> find_client_topic(std::string_view topic) {
 }
 
 const std::string& hmi_descriptor_set() {
-  static const std::string bytes = build_descriptor_set();
+  static const std::string bytes = build_descriptor_set(hmi::CellSnapshot::descriptor()->file());
   return bytes;
+}
+
+const std::string& descriptor_set_base64(const google::protobuf::Descriptor& descriptor) {
+  static std::mutex mutex;
+  static std::map<std::string, std::string> by_file;
+  const std::lock_guard lock(mutex);
+  const auto [it, added] = by_file.try_emplace(descriptor.file()->name());
+  if (added) {
+    it->second = base64_encode(build_descriptor_set(descriptor.file()));
+  }
+  return it->second;
 }
 
 const std::string& hmi_descriptor_set_base64() {

@@ -13,7 +13,7 @@ std::string make_advertise_message() {
   std::vector<foxglove::AdvertisedChannel> channels;
   for (const auto& info : server_channels()) {
     channels.push_back({static_cast<std::uint32_t>(info.channel), std::string(info.topic), "protobuf",
-                        info.descriptor->full_name(), hmi_descriptor_set_base64()});
+                        info.descriptor->full_name(), descriptor_set_base64(*info.descriptor)});
   }
   return foxglove::encode_advertise(channels);
 }

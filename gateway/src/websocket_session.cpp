@@ -329,6 +329,12 @@ void WebSocketSession::send_initial_value(ServerChannel channel) {
     break;
   case ServerChannel::snapshot:
   case ServerChannel::parts:
+  case ServerChannel::transforms:
+  case ServerChannel::scene:
+  case ServerChannel::pose_estimate:
+  case ServerChannel::pose_setpoint:
+  case ServerChannel::safety:
+  case ServerChannel::motion:
     break; // the next fan-out tick delivers them
   }
 }

@@ -1,5 +1,7 @@
-// cdpr report: a self-contained HTML report (inline JS + SVG, no network) of a cdpr-recorder MCAP
-// recording with the plots a control engineer looks at:
+// cdpr report: a self-contained HTML report (inline JS, no network) of a cdpr-recorder MCAP
+// recording with the plots a control engineer looks at, interactive (uPlot, inlined: drag to zoom,
+// wheel to zoom about the cursor, shift + drag to pan, double-click to reset, the values under the
+// cursor in the legend), each with its static SVG below:
 //   joint errors per motor (ControlStatus.e_q), cable tensions with their limits (SimTruth or
 //   CableTension; limits from --cell or the recording's channel metadata), payload estimate vs
 //   truth (PayloadEstimate vs SimTruth), Cartesian error SimTruth - PlatformSetpoint (same cycle),
@@ -30,6 +32,7 @@
 #include "cdpr/mcap/mcap_reader.hpp"
 #include "cdpr/proto/recording.pb.h"
 #include "cli_support.hpp"
+#include "uplot_assets.hpp"
 #include "command_registry.hpp"
 
 namespace cdpr::tools {
@@ -353,13 +356,16 @@ svg text{font-size:11px;fill:#333}
 .legend i{display:inline-block;width:14px;height:3px;margin-right:4px;vertical-align:middle}
 table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;padding:3px 6px;text-align:left}
 .empty{color:#a00;font-size:13px}
-</style></head><body>
+details.static summary{font-size:12px;color:#555;cursor:pointer}
+.uplot{font-family:sans-serif}.uplot .u-legend{font-size:12px}
+</style><style>@UPLOT_CSS@</style></head><body>
 <h1>cdpr recording report</h1>
 <div class="meta" id="meta"></div>
 <div id="charts"></div>
 <h2 style="font-size:15px">Stop events (SafetyState changes)</h2>
 <table id="events"><tr><th>t [s]</th><th>cycle</th><th>state</th><th>category</th><th>causes</th></tr></table>
 <script id="report-data" type="application/json">@DATA@</script>
+<script>@UPLOT_JS@</script>
 <script>
 (function(){
 const data = JSON.parse(document.getElementById('report-data').textContent);
@@ -370,13 +376,71 @@ function ticks(lo, hi, n){const span=hi-lo||1;const step0=span/n;const mag=Math.
   const step=[1,2,5,10].map(m=>m*mag).find(s=>s>=step0);const out=[];for(let v=Math.ceil(lo/step)*step;v<=hi+1e-12;v+=step)out.push(+v.toPrecision(12));return out;}
 document.getElementById('meta').textContent = 'recording ' + data.recording + (data.cell ? ', cell ' + data.cell : '') +
   ', ' + data.messages + ' messages' + (data.complete ? '' : ' (file incomplete)') + ', tension limits from ' + data.limits_from;
+// The interactive plot of a chart (uPlot): every series and limit joined on one time axis (gaps
+// spanned), drag to zoom, wheel to zoom about the cursor, shift + drag to pan, double-click resets.
+function interactivePlot(target, chart, tmin, tmax, width) {
+  const tables = chart.series.map(s => [s.points.map(p => p[0]), s.points.map(p => p[1])]);
+  for (const l of chart.limits) tables.push([[tmin, tmax], [l.value, l.value]]);
+  const joined = uPlot.join(tables);
+  // The legend's readout: the series at the cursor's time, interpolated between its own points
+  // (each series is decimated on its own, so the joined table has gaps).
+  const readout = (u, v, sidx, idx) => {
+    if (idx == null) return '-';
+    if (v != null) return v.toPrecision(5);
+    const xs = u.data[0], ys = u.data[sidx];
+    let a = idx, b = idx;
+    while (a >= 0 && ys[a] == null) --a;
+    while (b < ys.length && ys[b] == null) ++b;
+    if (a < 0 || b >= ys.length) return '-';
+    const f = (xs[idx] - xs[a]) / (xs[b] - xs[a]);
+    return (ys[a] + f * (ys[b] - ys[a])).toPrecision(5);
+  };
+  const series = [{label: 'drive time [s]', value: (u, v) => v == null ? '-' : v.toFixed(3)}];
+  chart.series.forEach((s, i) => series.push({label: s.name, stroke: colors[i % colors.length], width: 1.2, spanGaps: true,
+    value: readout}));
+  for (const l of chart.limits) series.push({label: l.name, stroke: '#c00', dash: [6, 4], width: 1, spanGaps: true, value: readout});
+  let pan = null;
+  const plot = new uPlot({
+    width: width, height: 260, series: series,
+    scales: {x: {time: false}},
+    axes: [{label: 'drive time [s]'}, {label: chart.unit, size: 70}],
+    cursor: {drag: {x: true, y: false, setScale: true}, bind: {mousedown: (u, targ, handler) => e => {
+      if (e.shiftKey) return null; // shift + drag pans (below)
+      return handler(e);
+    }}},
+    hooks: {ready: [u => {
+      const over = u.over;
+      over.addEventListener('wheel', e => {
+        e.preventDefault();
+        const {min, max} = u.scales.x; const at = u.posToVal(e.offsetX, 'x');
+        const k = e.deltaY < 0 ? 0.8 : 1.25;
+        u.setScale('x', {min: at - (at - min) * k, max: at + (max - at) * k});
+      }, {passive: false});
+      over.addEventListener('mousedown', e => {
+        if (!e.shiftKey) return;
+        pan = {x: e.clientX, min: u.scales.x.min, max: u.scales.x.max};
+        const move = m => { if (!pan) return; const dt = (m.clientX - pan.x) / u.over.clientWidth * (pan.max - pan.min);
+          u.setScale('x', {min: pan.min - dt, max: pan.max - dt}); };
+        const up = () => { pan = null; document.removeEventListener('mousemove', move); document.removeEventListener('mouseup', up); };
+        document.addEventListener('mousemove', move); document.addEventListener('mouseup', up);
+      });
+    }]},
+  }, joined, target);
+  return plot;
+}
+const charts = {};
+window.cdprCharts = charts;
 const container = document.getElementById('charts');
 for (const chart of data.charts) {
   const div = document.createElement('div'); div.className = 'chart'; div.dataset.chart = chart.id;
   const h = document.createElement('h2'); h.textContent = chart.title + ' [' + chart.unit + ']'; div.appendChild(h);
   container.appendChild(div);
+  const interactive = document.createElement('div'); interactive.className = 'interactive'; div.appendChild(interactive);
+  const details = document.createElement('details'); details.className = 'static';
+  const summary = document.createElement('summary'); summary.textContent = 'static plot (SVG)'; details.appendChild(summary);
+  div.appendChild(details);
   const W = 900, H = 260, L = 70, R = 10, T = 10, B = 30;
-  const svg = el('svg', {width: W, height: H, class: 'plot', 'data-chart': chart.id}, div);
+  const svg = el('svg', {width: W, height: H, class: 'plot', 'data-chart': chart.id}, details);
   let tmin = Infinity, tmax = -Infinity, vmin = Infinity, vmax = -Infinity;
   for (const s of chart.series) for (const p of s.points) {tmin=Math.min(tmin,p[0]);tmax=Math.max(tmax,p[0]);vmin=Math.min(vmin,p[1]);vmax=Math.max(vmax,p[1]);}
   for (const l of chart.limits) {vmin=Math.min(vmin,l.value);vmax=Math.max(vmax,l.value);}
@@ -400,7 +464,8 @@ for (const chart of data.charts) {
     span.appendChild(sw); span.appendChild(document.createTextNode(s.name)); legend.appendChild(span);
   });
   if (chart.id === 'safety') for (const e of data.events) el('circle',{cx:x(e.t),cy:y({NORMAL:0,STOPPING:1,STOPPED:2,FAULT:3}[e.state]),r:4,fill:'#c00',class:'event'},svg);
-  div.appendChild(legend);
+  details.appendChild(legend);
+  charts[chart.id] = interactivePlot(interactive, chart, tmin, tmax, W);
 }
 const table = document.getElementById('events');
 for (const e of data.events) {const tr=document.createElement('tr');for(const v of [e.t,e.cycle,e.state,e.category,e.causes.join('; ')]){const td=document.createElement('td');td.textContent=v;tr.appendChild(td);}table.appendChild(tr);}
@@ -408,7 +473,9 @@ document.body.dataset.rendered = 'true';
 })();
 </script></body></html>
 )HTML";
-  page.replace(page.find("@DATA@"), 6, json);
+  page.replace(page.find("@UPLOT_CSS@"), 11, kUplotStyle);
+  page.replace(page.find("@UPLOT_JS@"), 10, kUplotScript);
+  page.replace(page.find("@DATA@"), 6, json);  // last: the recording's text never reaches a find
   return page;
 }
 

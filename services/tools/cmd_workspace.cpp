@@ -1,13 +1,14 @@
 // cdpr workspace: the static wrench-feasible workspace of a cell on a grid of positions at a
 // fixed orientation and load, optionally with one cable removed (broken). Output by extension:
 //   .svg  slices (one panel per grid level along --slice-axis) with axes in metres, legend;
-//   .png  the same slices rasterised (self-contained PNG writer, no library);
+//   .png  the same slices rasterised (RGB, compressed through libpng);
 //   .ply  the feasible points as an ASCII point cloud (green), infeasible ones omitted;
 //   .json every grid point with its state and a summary.
 // Wrench convention as `cdpr tda`: W t = -(w_g + w_e).
 
 #include <algorithm>
 #include <array>
+#include <csetjmp>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -18,6 +19,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <png.h>
 
 #include "cdpr/tda/wrench_feasible_workspace.hpp"
 #include "cli_support.hpp"
@@ -182,7 +185,7 @@ void write_svg(const std::filesystem::path& path, const CellModel& cell, const W
 }
 
 // ---------------------------------------------------------------------------------------------
-// PNG: an RGB canvas, a 5 x 7 bitmap font and a stored-deflate PNG writer (CRC-32, Adler-32).
+// PNG: an RGB canvas, a 5 x 7 bitmap font and the libpng writer.
 
 struct Canvas {
   int w = 0, h = 0;
@@ -258,73 +261,39 @@ void draw_text(Canvas& c, int x, int y, const std::string& text, std::uint32_t c
 
 int text_width(const std::string& s, int size = 1) { return static_cast<int>(s.size()) * 6 * size; }
 
-std::uint32_t crc32(const std::uint8_t* data, std::size_t n, std::uint32_t crc = 0xffffffffu) {
-  static std::array<std::uint32_t, 256> table = [] {
-    std::array<std::uint32_t, 256> t{};
-    for (std::uint32_t i = 0; i < 256; ++i) {
-      std::uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xedb88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
-    }
-    return t;
-  }();
-  for (std::size_t i = 0; i < n; ++i) crc = table[(crc ^ data[i]) & 0xff] ^ (crc >> 8);
-  return crc;
+// The libpng calls of write_png; libpng reports an error by longjmp back here (false). Only
+// parameters live across setjmp, none of them modified.
+bool write_png_rows(png_structp png, png_infop info, std::FILE* file, const Canvas& c, png_bytepp rows) {
+  if (setjmp(png_jmpbuf(png)) != 0) return false;
+  png_init_io(png, file);
+  png_set_compression_level(png, 9);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(c.w), static_cast<png_uint_32>(c.h), 8, PNG_COLOR_TYPE_RGB,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png, info);
+  png_write_rows(png, rows, static_cast<png_uint_32>(c.h));
+  png_write_end(png, nullptr);
+  return true;
 }
 
+// Writes the canvas as an 8-bit RGB PNG through libpng (zlib level 9, adaptive row filters).
 void write_png(const std::filesystem::path& path, const Canvas& c) {
-  std::vector<std::uint8_t> raw;  // filter byte 0 + RGB per row
-  raw.reserve(static_cast<std::size_t>(c.h) * (1 + 3 * static_cast<std::size_t>(c.w)));
+  std::FILE* file = std::fopen(path.c_str(), "wb");
+  if (file == nullptr) throw CommandFailure("--out: cannot write '" + path.string() + "'", 1);
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png != nullptr ? png_create_info_struct(png) : nullptr;
+  if (png == nullptr || info == nullptr) {
+    png_destroy_write_struct(&png, &info);
+    std::fclose(file);
+    throw CommandFailure("--out: libpng could not start writing '" + path.string() + "'", 1);
+  }
+  std::vector<png_bytep> rows(static_cast<std::size_t>(c.h));
   for (int y = 0; y < c.h; ++y) {
-    raw.push_back(0);
-    const auto* row = &c.rgb[static_cast<std::size_t>(y * c.w * 3)];
-    raw.insert(raw.end(), row, row + 3 * c.w);
+    rows[static_cast<std::size_t>(y)] = const_cast<png_bytep>(&c.rgb[static_cast<std::size_t>(y * c.w * 3)]);
   }
-  std::vector<std::uint8_t> z = {0x78, 0x01};  // zlib header, stored blocks
-  std::uint32_t a = 1, b = 0;
-  for (std::uint8_t byte : raw) {
-    a = (a + byte) % 65521u;
-    b = (b + a) % 65521u;
-  }
-  for (std::size_t pos = 0; pos < raw.size() || pos == 0;) {
-    const std::size_t len = std::min<std::size_t>(65535, raw.size() - pos);
-    const bool last = pos + len >= raw.size();
-    z.push_back(last ? 1 : 0);
-    z.push_back(static_cast<std::uint8_t>(len & 0xff));
-    z.push_back(static_cast<std::uint8_t>(len >> 8));
-    z.push_back(static_cast<std::uint8_t>(~len & 0xff));
-    z.push_back(static_cast<std::uint8_t>((~len >> 8) & 0xff));
-    z.insert(z.end(), raw.begin() + static_cast<std::ptrdiff_t>(pos), raw.begin() + static_cast<std::ptrdiff_t>(pos + len));
-    pos += len;
-    if (last) break;
-  }
-  const std::uint32_t adler = (b << 16) | a;
-  for (int s = 24; s >= 0; s -= 8) z.push_back(static_cast<std::uint8_t>(adler >> s));
-  std::ofstream f(path, std::ios::binary);
-  if (!f) throw CommandFailure("--out: cannot write '" + path.string() + "'", 1);
-  const auto be32 = [&](std::uint32_t v) {
-    const char bytes[4] = {static_cast<char>(v >> 24), static_cast<char>(v >> 16),
-                           static_cast<char>(v >> 8), static_cast<char>(v)};
-    f.write(bytes, 4);
-  };
-  const auto chunk = [&](const char* type, const std::vector<std::uint8_t>& data) {
-    be32(static_cast<std::uint32_t>(data.size()));
-    std::vector<std::uint8_t> td(type, type + 4);
-    td.insert(td.end(), data.begin(), data.end());
-    f.write(reinterpret_cast<const char*>(td.data()), static_cast<std::streamsize>(td.size()));
-    be32(crc32(td.data(), td.size()) ^ 0xffffffffu);
-  };
-  f.write("\x89PNG\r\n\x1a\n", 8);
-  std::vector<std::uint8_t> ihdr(13, 0);
-  for (int k = 0; k < 4; ++k) {
-    ihdr[static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(static_cast<std::uint32_t>(c.w) >> (24 - 8 * k));
-    ihdr[static_cast<std::size_t>(4 + k)] = static_cast<std::uint8_t>(static_cast<std::uint32_t>(c.h) >> (24 - 8 * k));
-  }
-  ihdr[8] = 8;  // bit depth
-  ihdr[9] = 2;  // RGB
-  chunk("IHDR", ihdr);
-  chunk("IDAT", z);
-  chunk("IEND", {});
+  const bool written = write_png_rows(png, info, file, c, rows.data());
+  png_destroy_write_struct(&png, &info);
+  const bool closed = std::fclose(file) == 0;
+  if (!written || !closed) throw CommandFailure("--out: cannot write '" + path.string() + "' (libpng)", 1);
 }
 
 void render_png(const std::filesystem::path& path, const CellModel& cell, const WorkspaceMap& map,

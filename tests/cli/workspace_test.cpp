@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include <nlohmann/json.hpp>
+#include <png.h>
 
 #include "cli_runner.hpp"
 
@@ -70,6 +71,39 @@ TEST(CliWorkspace, WritesReadableSvgPngAndPly) {
   EXPECT_EQ(y.rfind("ply\nformat ascii 1.0", 0), 0u);
   EXPECT_NE(y.find("end_header"), std::string::npos);
   for (const auto& f : {svg, png, ply}) std::filesystem::remove(f);
+}
+
+// The PNG is compressed (libpng) and libpng reads it back: the size of the image the tool drew, the
+// legend's and the slices' colours present, white background, under 100 KB.
+TEST(CliWorkspace, PngIsCompressedAndLibpngReadsItBack) {
+  const auto png = temp("romp.png");
+  const auto r = run_cdpr("workspace --cell romp --step 0.2 --out " + png.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto bytes = std::filesystem::file_size(png);
+  EXPECT_LT(bytes, 100u * 1024u);
+
+  png_image image{};
+  image.version = PNG_IMAGE_VERSION;
+  ASSERT_NE(png_image_begin_read_from_file(&image, png.c_str()), 0) << image.message;
+  EXPECT_EQ(image.format & PNG_FORMAT_FLAG_COLOR, static_cast<png_uint_32>(PNG_FORMAT_FLAG_COLOR));
+  image.format = PNG_FORMAT_RGB;
+  std::vector<std::uint8_t> rgb(PNG_IMAGE_SIZE(image));
+  ASSERT_NE(png_image_finish_read(&image, nullptr, rgb.data(), 0, nullptr), 0) << image.message;
+  EXPECT_GT(image.width, 300u);
+  EXPECT_GT(image.height, 200u);
+  // Uncompressed RGB would be 3 bytes a pixel; the file is at least ten times smaller.
+  EXPECT_LT(bytes * 10, static_cast<std::uintmax_t>(image.width) * image.height * 3);
+  std::size_t white = 0, green = 0, grey = 0;
+  for (std::size_t k = 0; k + 2 < rgb.size(); k += 3) {
+    const std::uint32_t c = (static_cast<std::uint32_t>(rgb[k]) << 16) | (rgb[k + 1] << 8) | rgb[k + 2];
+    white += c == 0xffffff;
+    green += c == 0x3a9d3a;  // feasible
+    grey += c == 0xe3e3e3;   // not feasible
+  }
+  EXPECT_GT(white, rgb.size() / 3 / 4);
+  EXPECT_GT(green, 1000u);
+  EXPECT_GT(grey, 100u);
+  std::filesystem::remove(png);
 }
 
 TEST(CliWorkspace, BadArgumentsAreUsageErrors) {

@@ -10,7 +10,7 @@ endif()
 
 file(GLOB record_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(record_unit_tests ${record_test_sources})
-target_link_libraries(record_unit_tests PRIVATE cdpr::recorder_service cdpr::mcap GTest::gtest_main)
+target_link_libraries(record_unit_tests PRIVATE cdpr::recorder_service cdpr::mcap cdpr_test_support GTest::gtest_main)
 cdpr_target_warnings(record_unit_tests)
 gtest_discover_tests(record_unit_tests TEST_PREFIX "record." PROPERTIES LABELS record TIMEOUT 60 DISCOVERY_TIMEOUT 60)
 

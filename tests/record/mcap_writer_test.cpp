@@ -3,8 +3,10 @@
 
 #include <cstdint>
 #include <cstring>
+#include <random>
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <iterator>
 #include <string>
 #include <vector>
@@ -17,6 +19,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using Bytes = std::vector<std::uint8_t>;
+using cdpr::mcap::Compression;
 using cdpr::mcap::McapWriter;
 
 fs::path temp_file(const std::string& name) {
@@ -191,7 +194,7 @@ TEST(McapWriter, CrcsCoverTheDataSectionAndTheSummary) {
 TEST(McapWriter, ChunkIndexesPointAtChunksAndMessageIndexes) {
   const fs::path path = temp_file("chunked.mcap");
   McapWriter writer;
-  writer.open(path, {.library = "t", .chunk_size = 256, .compute_crcs = true});
+  writer.open(path, {.library = "t", .chunk_size = 256, .compute_crcs = true, .compression = Compression::none});
   const auto schema = writer.add_schema("S", "protobuf", kSchemaData);
   const auto a = writer.add_channel(schema, "A", "protobuf", {{"cell", "romp"}});
   const auto b = writer.add_channel(schema, "B", "protobuf");
@@ -286,6 +289,162 @@ TEST(McapReader, TruncatedFileIsReadUpToTheLastWholeRecord) {
   EXPECT_FALSE(result.complete);
   EXPECT_FALSE(result.has_data_end);
   EXPECT_EQ(result.message_count, 2U);
+}
+
+// Messages of a repeating pattern with a varying counter: compressible like recorded telemetry.
+Bytes telemetry_payload(std::uint32_t k) {
+  Bytes payload(96);
+  for (std::size_t i = 0; i < payload.size(); ++i) payload[i] = static_cast<std::uint8_t>((i * 7 + k % 13) & 0xFF);
+  le(payload, k, 4);
+  return payload;
+}
+
+// Writes 3000 messages on two channels with 8 KiB chunks; returns the file size.
+std::uint64_t write_telemetry(const fs::path& path, Compression compression) {
+  McapWriter writer;
+  writer.open(path, {.library = "t", .chunk_size = 8 * 1024, .compute_crcs = true, .compression = compression});
+  const auto schema = writer.add_schema("S", "protobuf", kSchemaData);
+  const auto a = writer.add_channel(schema, "/A", "protobuf");
+  const auto b = writer.add_channel(schema, "/B", "protobuf");
+  for (std::uint32_t k = 0; k < 3000; ++k) {
+    const Bytes payload = telemetry_payload(k);
+    writer.write({.channel_id = k % 3 == 0 ? b : a, .sequence = k, .log_time = 1000 + k, .publish_time = k,
+                  .data = payload});
+  }
+  writer.close();
+  return fs::file_size(path);
+}
+
+// zstd and lz4 chunks: our reader decompresses them, verifies the CRC of the uncompressed
+// records and hands back every message byte for byte; the file is several times smaller.
+TEST(McapWriter, ZstdAndLz4ChunksReadBackByteForByte) {
+  const std::uint64_t plain = write_telemetry(temp_file("plain.mcap"), Compression::none);
+  for (const Compression compression : {Compression::zstd, Compression::lz4}) {
+    const std::string name(cdpr::mcap::compression_name(compression));
+    const fs::path path = temp_file(name + ".mcap");
+    const std::uint64_t size = write_telemetry(path, compression);
+    EXPECT_LT(size * 3, plain) << name << ": " << size << " bytes vs " << plain << " uncompressed";
+    std::uint32_t next = 0;
+    const auto result = cdpr::mcap::McapReader(path).read([&](const cdpr::mcap::MessageView& m) {
+      EXPECT_EQ(m.sequence, next);
+      EXPECT_EQ(m.channel.topic, next % 3 == 0 ? "/B" : "/A");
+      const Bytes expected = telemetry_payload(next);
+      EXPECT_TRUE(std::equal(m.data.begin(), m.data.end(), expected.begin(), expected.end())) << name << " " << next;
+      ++next;
+    });
+    EXPECT_EQ(next, 3000U) << name;
+    EXPECT_TRUE(result.complete);
+    EXPECT_GE(result.chunk_count, 10U);
+    ASSERT_EQ(result.chunk_compressions.size(), 1U) << name;
+    EXPECT_EQ(result.chunk_compressions.begin()->first, name);
+    EXPECT_EQ(result.summary_chunk_indexes, result.chunk_count);
+  }
+}
+
+// A chunk that does not shrink (random bytes) is stored uncompressed, so a chunk never takes more
+// room than its records.
+TEST(McapWriter, IncompressibleChunkIsStoredUncompressed) {
+  const fs::path path = temp_file("random.mcap");
+  McapWriter writer;
+  writer.open(path, {.library = "t", .chunk_size = 4096, .compression = Compression::zstd});
+  const auto channel = writer.add_channel(0, "/R", "");
+  std::mt19937 random(20);
+  Bytes payload(4096);
+  for (auto& byte : payload) byte = static_cast<std::uint8_t>(random());
+  writer.write({.channel_id = channel, .sequence = 0, .data = payload});
+  const std::uint64_t upper_bound = writer.bytes_written();
+  writer.flush_chunk();
+  EXPECT_LE(writer.bytes_written(), upper_bound);
+  writer.close();
+  std::size_t messages = 0;
+  const auto result = cdpr::mcap::McapReader(path).read([&](const cdpr::mcap::MessageView& m) {
+    EXPECT_TRUE(std::equal(m.data.begin(), m.data.end(), payload.begin(), payload.end()));
+    ++messages;
+  });
+  EXPECT_EQ(messages, 1U);
+  EXPECT_EQ(result.chunk_compressions.at(""), 1U);
+}
+
+// A damaged compressed chunk is an error naming the chunk's offset and its compression.
+TEST(McapReader, DamagedCompressedChunkIsAnErrorNamingTheOffset) {
+  for (const Compression compression : {Compression::zstd, Compression::lz4}) {
+    const std::string name(cdpr::mcap::compression_name(compression));
+    const fs::path path = temp_file("damaged-" + name + ".mcap");
+    write_telemetry(path, compression);
+    Bytes file = read_file(path);
+    // The first chunk follows the magic and the header (9 + 4 + 0 + 4 + 1 bytes).
+    const std::size_t chunk = 8 + 9 + 4 + 4 + 1;
+    ASSERT_EQ(file.at(chunk), 0x06);
+    const std::size_t records = chunk + 9 + 8 + 8 + 8 + 4 + 4 + name.size() + 8;
+    for (std::size_t i = 0; i < 64; ++i) file.at(records + 20 + i) ^= 0x5A;
+    std::ofstream(path, std::ios::binary | std::ios::trunc)
+        .write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
+    try {
+      (void)cdpr::mcap::McapReader(path).read({});
+      FAIL() << name << ": a damaged chunk was read";
+    } catch (const cdpr::mcap::McapError& error) {
+      EXPECT_NE(std::string(error.what()).find("offset " + std::to_string(chunk)), std::string::npos) << error.what();
+    }
+  }
+}
+
+// Attachments and metadata: written between chunks, read back by our reader, indexed in the
+// summary, counted in the statistics; a flipped attachment byte fails its CRC.
+TEST(McapWriter, AttachmentAndMetadataReadBackAndAreIndexed) {
+  const fs::path path = temp_file("attachment.mcap");
+  const std::string cell_text = "name: \"romp\"\ncontrol { rate: 500 }\n";
+  McapWriter writer;
+  writer.open(path, {.library = "t", .chunk_size = 1024});
+  const auto channel = writer.add_channel(writer.add_schema("S", "protobuf", kSchemaData), "/T", "protobuf");
+  writer.add_attachment({.name = "romp.textproto",
+                         .media_type = "text/plain",
+                         .log_time = 5,
+                         .create_time = 6,
+                         .data = {reinterpret_cast<const std::uint8_t*>(cell_text.data()), cell_text.size()}});
+  writer.add_metadata("cdpr.run", {{"cell", "romp"}, {"rate_hz", "500"}});
+  for (std::uint32_t k = 0; k < 100; ++k) {
+    const Bytes payload = telemetry_payload(k);
+    writer.write({.channel_id = channel, .sequence = k, .log_time = k, .data = payload});
+  }
+  EXPECT_EQ(writer.statistics().attachment_count, 1U);
+  EXPECT_EQ(writer.statistics().metadata_count, 1U);
+  const std::uint64_t projected = writer.projected_size();
+  writer.close();
+  EXPECT_LE(fs::file_size(path), projected);
+  const auto result = cdpr::mcap::McapReader(path).read({});
+  EXPECT_TRUE(result.complete);
+  EXPECT_EQ(result.message_count, 100U);
+  ASSERT_EQ(result.attachments.size(), 1U);
+  EXPECT_EQ(result.attachments[0].name, "romp.textproto");
+  EXPECT_EQ(result.attachments[0].media_type, "text/plain");
+  EXPECT_EQ(result.attachments[0].log_time, 5U);
+  EXPECT_EQ(result.attachments[0].create_time, 6U);
+  EXPECT_EQ(std::string(result.attachments[0].data.begin(), result.attachments[0].data.end()), cell_text);
+  ASSERT_EQ(result.metadata.size(), 1U);
+  EXPECT_EQ(result.metadata[0].name, "cdpr.run");
+  EXPECT_EQ(result.metadata[0].metadata.at("rate_hz"), "500");
+  EXPECT_EQ(result.summary_attachment_indexes, 1U);
+  EXPECT_EQ(result.summary_metadata_indexes, 1U);
+
+  Bytes file = read_file(path);
+  const auto at = std::search(file.begin(), file.end(), cell_text.begin(), cell_text.end());
+  ASSERT_NE(at, file.end());
+  *at ^= 0x01;
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      .write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
+  EXPECT_THROW((void)cdpr::mcap::McapReader(path).read({}), cdpr::mcap::McapError);
+}
+
+TEST(McapWriter, CompressionNamesParseAndBadOnesAreRejected) {
+  EXPECT_EQ(cdpr::mcap::parse_compression("zstd"), Compression::zstd);
+  EXPECT_EQ(cdpr::mcap::parse_compression("lz4"), Compression::lz4);
+  EXPECT_EQ(cdpr::mcap::parse_compression("none"), Compression::none);
+  try {
+    (void)cdpr::mcap::parse_compression("gzip");
+    FAIL() << "accepted gzip";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("'gzip'"), std::string::npos);
+  }
 }
 
 TEST(McapWriter, UnknownChannelIsRejected) {

@@ -124,6 +124,7 @@ TEST(RecordingFiles, RotatesBySizeAndEveryFileIsComplete) {
   options.prefix = "t";
   options.max_file_bytes = 64 * 1024;
   options.writer.chunk_size = 16 * 1024;
+  options.writer.compression = cdpr::mcap::Compression::none;  // the byte counts below are uncompressed
   std::uint64_t written = 0;
   {
     RecordingFiles files(options, {{"DriveState", cdpr::recording::DriveState::descriptor(), {}}});
@@ -155,6 +156,47 @@ TEST(RecordingFiles, RotatesBySizeAndEveryFileIsComplete) {
   EXPECT_EQ(written, 2000U);
 }
 
+// zstd chunks (the default): files still fill up to the size limit (the open chunk is compressed
+// early when the file nears it) and never pass it.
+TEST(RecordingFiles, CompressedFilesFillUpToTheSizeLimit) {
+  const fs::path dir = fresh_dir("size-zstd");
+  RotationOptions options;
+  options.directory = dir;
+  options.prefix = "t";
+  options.max_file_bytes = 64 * 1024;
+  options.writer.chunk_size = 16 * 1024;
+  std::uint64_t written = 0;
+  {
+    RecordingFiles files(options, {{"DriveState", cdpr::recording::DriveState::descriptor(), {}}});
+    for (std::uint64_t k = 0; k < 8000; ++k) {
+      files.write(0, drive_state(k), 1'000'000'000 + k, k * 2'000'000);
+    }
+    written = files.messages_written();
+    files.close();
+    EXPECT_GE(files.files_written().size(), 4U);
+  }
+  std::uint64_t next_cycle = 0;
+  const auto paths = mcap_files(dir);
+  for (const auto& path : paths) {
+    EXPECT_LE(fs::file_size(path), options.max_file_bytes) << path;
+    if (path != paths.back()) {
+      EXPECT_GE(fs::file_size(path), options.max_file_bytes * 9 / 10) << path;
+    }
+    const auto result = cdpr::mcap::McapReader(path).read([&](const cdpr::mcap::MessageView& m) {
+      cdpr::recording::DriveState d;
+      ASSERT_TRUE(d.ParseFromArray(m.data.data(), static_cast<int>(m.data.size())));
+      EXPECT_EQ(d.cycle(), next_cycle);  // no gap across files
+      EXPECT_EQ(m.publish_time, next_cycle * 2'000'000);
+      ++next_cycle;
+    });
+    EXPECT_TRUE(result.complete);
+    EXPECT_GE(result.chunk_compressions.count("zstd"), 1U) << path;
+    EXPECT_EQ(result.schemas.begin()->second.name, "cdpr.recording.DriveState");
+  }
+  EXPECT_EQ(next_cycle, written);
+  EXPECT_EQ(written, 8000U);
+}
+
 TEST(RecordingFiles, RotatesByDriveTimeAndKeepsTheBudget) {
   const fs::path dir = fresh_dir("time");
   // An older session's file with the same prefix is the first to go.
@@ -168,6 +210,7 @@ TEST(RecordingFiles, RotatesByDriveTimeAndKeepsTheBudget) {
   options.max_file_ns = 1'000'000'000;  // 1 s of drive time = 500 cycles
   options.max_file_bytes = 400 * 1024;
   options.max_total_bytes = 1000 * 1024;
+  options.writer.compression = cdpr::mcap::Compression::none;  // the budget below counts uncompressed files
   RecordingFiles files(options, {{"DriveState", cdpr::recording::DriveState::descriptor(), {}}});
   for (std::uint64_t k = 0; k < 5000; ++k) files.write(0, drive_state(k), k, k * 2'000'000);
   files.close();
@@ -213,6 +256,49 @@ TEST(RecorderOptions, BadFlagsNameTheOptionAndValue) {
   const auto rotation = rotation_options(options, "romp");
   EXPECT_EQ(rotation.prefix, "cdpr-romp");
   EXPECT_EQ(rotation.max_file_bytes, 256ULL << 20);
+  EXPECT_EQ(rotation.writer.compression, cdpr::mcap::Compression::zstd);  // the default
+  options.compression = "lz4";
+  EXPECT_EQ(rotation_options(options, "romp").writer.compression, cdpr::mcap::Compression::lz4);
+  options.compression = "gzip";
+  try {
+    validate_options(options);
+    FAIL() << "accepted --compression gzip";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--compression: 'gzip'"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(channel_topic("DriveState"), "/DriveState");
+}
+
+// Every rotated file carries the attachment and the metadata records, and its chunks are zstd
+// compressed (the default).
+TEST(RecordingFiles, EveryFileCarriesTheAttachmentAndTheMetadata) {
+  const fs::path dir = fresh_dir("extras");
+  RotationOptions options;
+  options.directory = dir;
+  options.prefix = "t";
+  options.max_file_ns = 1'000'000'000;
+  options.writer.chunk_size = 16 * 1024;
+  FileExtras extras;
+  extras.attachments.push_back({"romp.textproto", "text/plain", "name: \"romp\"\n", 7});
+  extras.metadata.push_back({"cdpr.run", {{"cell", "romp"}, {"partition", "p"}}});
+  {
+    RecordingFiles files(options, {{"/DriveState", cdpr::recording::DriveState::descriptor(), {}}}, extras);
+    for (std::uint64_t k = 0; k < 1500; ++k) files.write(0, drive_state(k), k, k * 2'000'000);
+    files.close();
+    EXPECT_EQ(files.files_written().size(), 3U);
+  }
+  for (const auto& path : mcap_files(dir)) {
+    const auto result = cdpr::mcap::McapReader(path).read({});
+    EXPECT_TRUE(result.complete);
+    EXPECT_EQ(result.channels.begin()->second.topic, "/DriveState");
+    ASSERT_EQ(result.attachments.size(), 1U) << path;
+    EXPECT_EQ(result.attachments[0].name, "romp.textproto");
+    EXPECT_EQ(std::string(result.attachments[0].data.begin(), result.attachments[0].data.end()), "name: \"romp\"\n");
+    ASSERT_EQ(result.metadata.size(), 1U) << path;
+    EXPECT_EQ(result.metadata[0].metadata.at("partition"), "p");
+    ASSERT_TRUE(result.chunk_compressions.contains("zstd")) << path;
+    EXPECT_GE(result.chunk_compressions.at("zstd"), 1U) << path;
+  }
 }
 
 }  // namespace

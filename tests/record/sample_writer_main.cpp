@@ -1,6 +1,9 @@
-// record_sample_writer OUT.mcap: writes a small recording with known values through the recorder's
-// own path (DDS C struct -> to_proto -> RecordingFiles / McapWriter, chunked) for the Node read-back
-// test (node/read_mcap.test.mjs checks the same values):
+// record_sample_writer OUT.mcap [COMPRESSION [ATTACHMENT]]: writes a small recording with known
+// values through the recorder's own path (DDS C struct -> to_proto -> RecordingFiles / McapWriter,
+// chunked, COMPRESSION zstd (default), lz4 or none) for the Node read-back test
+// (node/read_mcap.test.mjs checks the same values). Topics /DriveState, /ControlStatus,
+// /SafetyState; ATTACHMENT (a cell file) is attached as text/plain under its file name, and a
+// Metadata record "cdpr.run" holds {cell: romp, compression: <COMPRESSION>}.
 //   DriveState    cycles 0..999: stamp_ns = 2 ms * cycle, q[i] = 0.001 * cycle + i, sto = (cycle >= 900)
 //   ControlStatus cycles 0..999: e_q[i] = 1e-4 * i * (cycle % 10), alpha[i] = 0.5, tda_polygon_area = cycle
 //   SafetyState   3 messages (seq 1..3), the last STOPPED / STO with one cause "tension 12.5 N below 20 N"
@@ -8,6 +11,9 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "cdpr/proto/recording.pb.h"
@@ -15,8 +21,8 @@
 #include "cdpr/recorder/topic_conversion.hpp"
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: record_sample_writer OUT.mcap\n");
+  if (argc < 2 || argc > 4) {
+    std::fprintf(stderr, "usage: record_sample_writer OUT.mcap [zstd|lz4|none [ATTACHMENT]]\n");
     return 2;
   }
   try {
@@ -27,12 +33,26 @@ int main(int argc, char** argv) {
     options.prefix = "sample";
     options.max_file_bytes = 0;
     options.writer.chunk_size = 32 * 1024;
+    const std::string compression = argc >= 3 ? argv[2] : "zstd";
+    options.writer.compression = cdpr::mcap::parse_compression(compression);
+    cdpr::recorder::FileExtras extras;
+    extras.metadata.push_back({"cdpr.run", {{"cell", "romp"}, {"compression", compression}}});
+    if (argc == 4) {
+      const fs::path attachment(argv[3]);
+      std::ifstream in(attachment, std::ios::binary);
+      if (!in) throw std::runtime_error("cannot read '" + attachment.string() + "'");
+      std::ostringstream text;
+      text << in.rdbuf();
+      extras.attachments.push_back({attachment.filename().string(), "text/plain", text.str(), 1'600'000'000'000'000'000ULL});
+    }
     std::vector<fs::path> written;
     {
       cdpr::recorder::RecordingFiles files(
-          options, {{"DriveState", cdpr::recording::DriveState::descriptor(), {{"cell", "romp"}, {"tension_max", "2000"}}},
-                    {"ControlStatus", cdpr::recording::ControlStatus::descriptor(), {{"cell", "romp"}}},
-                    {"SafetyState", cdpr::recording::SafetyState::descriptor(), {{"cell", "romp"}}}});
+          options,
+          {{"/DriveState", cdpr::recording::DriveState::descriptor(), {{"cell", "romp"}, {"tension_max", "2000"}}},
+           {"/ControlStatus", cdpr::recording::ControlStatus::descriptor(), {{"cell", "romp"}}},
+           {"/SafetyState", cdpr::recording::SafetyState::descriptor(), {{"cell", "romp"}}}},
+          std::move(extras));
       cdpr::recording::DriveState drive;
       cdpr::recording::ControlStatus control;
       cdpr::recording::SafetyState safety;

@@ -27,12 +27,12 @@ int main(int argc, char** argv) {
     const cdpr::mcap::Metadata meta{{"cell", "romp"}, {"tension_min", "50"}, {"tension_max", "1500"}, {"tension_trip", "1800"}};
     std::vector<fs::path> written;
     {
-      cdpr::recorder::RecordingFiles files(options, {{"DriveState", rec::DriveState::descriptor(), meta},
-                                                     {"ControlStatus", rec::ControlStatus::descriptor(), meta},
-                                                     {"SimTruth", rec::SimTruth::descriptor(), meta},
-                                                     {"PlatformSetpoint", rec::PlatformSetpoint::descriptor(), meta},
-                                                     {"PayloadEstimate", rec::PayloadEstimate::descriptor(), meta},
-                                                     {"SafetyState", rec::SafetyState::descriptor(), meta}});
+      cdpr::recorder::RecordingFiles files(options, {{"/DriveState", rec::DriveState::descriptor(), meta},
+                                                     {"/ControlStatus", rec::ControlStatus::descriptor(), meta},
+                                                     {"/SimTruth", rec::SimTruth::descriptor(), meta},
+                                                     {"/PlatformSetpoint", rec::PlatformSetpoint::descriptor(), meta},
+                                                     {"/PayloadEstimate", rec::PayloadEstimate::descriptor(), meta},
+                                                     {"/SafetyState", rec::SafetyState::descriptor(), meta}});
       rec::DriveState drive;
       rec::ControlStatus control;
       rec::SimTruth truth;

@@ -7,7 +7,7 @@ import { dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
 
 const here = dirname(fileURLToPath(import.meta.url));
-const required = ["@foxglove/ws-protocol", "protobufjs", "ws"];
+const required = ["@foxglove/ws-protocol", "@foxglove/schemas", "protobufjs", "ws"];
 const missing = required.filter((name) => !existsSync(join(here, "node_modules", name, "package.json")));
 if (missing.length > 0) {
   console.log(

@@ -65,12 +65,17 @@ TEST_F(ChannelsTest, AdvertisesEveryHmiChannelWithProtobufSchemas) {
     topics.insert(channel.at("topic").get<std::string>());
     ids.insert(channel.at("id").get<std::uint32_t>());
     EXPECT_EQ(channel.at("encoding"), "protobuf");
-    EXPECT_TRUE(channel.at("schemaName").get<std::string>().starts_with("cdpr.hmi."));
+    const auto schema_name = channel.at("schemaName").get<std::string>();
+    EXPECT_TRUE(schema_name.starts_with("cdpr.hmi.") || schema_name.starts_with("foxglove.")) << schema_name;
   }
   EXPECT_EQ(topics, (std::set<std::string>{"/cell/snapshot", "/cell/geometry", "/cell/program", "/cell/parts",
-                                           "/gateway/session"}));
-  EXPECT_EQ(ids.size(), 5U);
+                                           "/gateway/session", "/tf", "/cell/scene", "/cell/pose_estimate",
+                                           "/cell/pose_setpoint", "/cell/safety", "/cell/motion"}));
+  EXPECT_EQ(ids.size(), 11U);
   EXPECT_EQ(channel_named(connected.advertise, "/cell/snapshot").at("schemaName"), "cdpr.hmi.CellSnapshot");
+  EXPECT_EQ(channel_named(connected.advertise, "/tf").at("schemaName"), "foxglove.FrameTransforms");
+  EXPECT_EQ(channel_named(connected.advertise, "/cell/scene").at("schemaName"), "foxglove.SceneUpdate");
+  EXPECT_EQ(channel_named(connected.advertise, "/cell/pose_estimate").at("schemaName"), "foxglove.PoseInFrame");
 }
 
 TEST_F(ChannelsTest, SnapshotDecodesWithTheAdvertisedSchema) {

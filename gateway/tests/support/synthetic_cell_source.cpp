@@ -36,7 +36,13 @@ void SyntheticCellSource::run(CellDataSink& sink) {
   while (running_.load()) {
     // 500 Hz drive cycles elapse between two snapshots at snapshot_rate.
     cycle += static_cast<std::uint64_t>(500.0 / options_.snapshot_rate) + 1;
-    sink.publish_snapshot(example_snapshot(cycle, options_.plate_count));
+    hmi::CellSnapshot snapshot = example_snapshot(cycle, options_.plate_count);
+    // Cable 8 passes its upper limit (3000 N) for 0.3 s of every 0.6 s of drive time, so clients
+    // see the tension colours change.
+    if ((cycle / 150) % 2 == 1) {
+      snapshot.mutable_cables(7)->set_tension(snapshot.cables(7).tension_max() + 100.0);
+    }
+    sink.publish_snapshot(std::move(snapshot));
     snapshots_published_.fetch_add(1);
     const auto now = Clock::now();
     if (now >= next_part_event) {

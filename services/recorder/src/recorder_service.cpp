@@ -7,12 +7,15 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
 
 #include "cdpr/proto/recording.pb.h"
+#include "cdpr/recorder/foxglove_track.hpp"
 #include "cdpr/recorder/topic_conversion.hpp"
 #include "cdpr/runtime/config/cell_loader.hpp"
 #include "cdpr/runtime/dds/owned_sample.hpp"
@@ -68,6 +71,28 @@ std::uint64_t publish_time_of(const T& sample, const DriveClock& clock) {
   }
 }
 
+// The Foxglove channels of the recording: the track and the RecordingFiles channel of each.
+struct FoxgloveOutput {
+  FoxgloveTrack track;
+  std::size_t transforms;
+  std::size_t scene;
+  std::size_t pose_estimate;
+  std::size_t pose_setpoint;
+
+  template <class T>
+  void feed(const T& sample, RecordingFiles& files, std::uint64_t log_time, std::uint64_t publish_time) {
+    if constexpr (std::is_same_v<T, cdpr_PoseEstimate>) {
+      if (!track.observe(sample, publish_time)) return;
+      files.write(transforms, track.transforms(), log_time, publish_time);
+      files.write(scene, track.scene(), log_time, publish_time);
+      files.write(pose_estimate, track.pose_estimate(), log_time, publish_time);
+      if (const auto* setpoint = track.pose_setpoint()) files.write(pose_setpoint, *setpoint, log_time, publish_time);
+    } else if constexpr (std::is_same_v<T, cdpr_PlatformSetpoint> || std::is_same_v<T, cdpr_CableTension>) {
+      track.observe(sample);
+    }
+  }
+};
+
 class TopicChannel {
  public:
   virtual ~TopicChannel() = default;
@@ -79,8 +104,8 @@ class TopicChannel {
 template <class T, class P>
 class TypedChannel final : public TopicChannel {
  public:
-  TypedChannel(const runtime::ServiceHost& host, std::size_t channel, bool record)
-      : reader_(host.subscriber(), make_qos(host.rate_hz())), channel_(channel), record_(record) {
+  TypedChannel(const runtime::ServiceHost& host, std::size_t channel, bool record, FoxgloveOutput* foxglove)
+      : reader_(host.subscriber(), make_qos(host.rate_hz())), channel_(channel), record_(record), foxglove_(foxglove) {
     samples_.resize(kTakeBatch);
     infos_.resize(kTakeBatch);
   }
@@ -99,7 +124,10 @@ class TypedChannel final : public TopicChannel {
         }
         if (!record_) continue;
         to_proto(sample, message_);
-        files.write(channel_, message_, log_time_of(infos_[i]), publish_time_of(sample, clock));
+        const std::uint64_t log_time = log_time_of(infos_[i]);
+        const std::uint64_t publish_time = publish_time_of(sample, clock);
+        files.write(channel_, message_, log_time, publish_time);
+        if (foxglove_ != nullptr) foxglove_->feed(sample, files, log_time, publish_time);
       }
       total += result.count;
       if (result.count < samples_.size()) break;
@@ -128,6 +156,7 @@ class TypedChannel final : public TopicChannel {
   dds::Reader<T> reader_;
   std::size_t channel_;
   bool record_;
+  FoxgloveOutput* foxglove_;
   std::vector<Storage> samples_;
   std::vector<dds::SampleInfo> infos_;
   P message_;
@@ -147,16 +176,16 @@ const google::protobuf::Descriptor* descriptor_of(const std::string& topic) {
 }
 
 std::unique_ptr<TopicChannel> make_channel(const std::string& topic, const runtime::ServiceHost& host,
-                                           std::size_t channel, bool record) {
-  if (topic == "DriveState") return std::make_unique<TypedChannel<cdpr_DriveState, recording::DriveState>>(host, channel, record);
-  if (topic == "CableTension") return std::make_unique<TypedChannel<cdpr_CableTension, recording::CableTension>>(host, channel, record);
-  if (topic == "PlatformSetpoint") return std::make_unique<TypedChannel<cdpr_PlatformSetpoint, recording::PlatformSetpoint>>(host, channel, record);
-  if (topic == "ControlStatus") return std::make_unique<TypedChannel<cdpr_ControlStatus, recording::ControlStatus>>(host, channel, record);
-  if (topic == "PayloadEstimate") return std::make_unique<TypedChannel<cdpr_PayloadEstimate, recording::PayloadEstimate>>(host, channel, record);
-  if (topic == "PoseEstimate") return std::make_unique<TypedChannel<cdpr_PoseEstimate, recording::PoseEstimate>>(host, channel, record);
-  if (topic == "SafetyState") return std::make_unique<TypedChannel<cdpr_SafetyState, recording::SafetyState>>(host, channel, record);
-  if (topic == "MotionStatus") return std::make_unique<TypedChannel<cdpr_MotionStatus, recording::MotionStatus>>(host, channel, record);
-  if (topic == "SimTruth") return std::make_unique<TypedChannel<cdpr_SimTruth, recording::SimTruth>>(host, channel, record);
+                                           std::size_t channel, bool record, FoxgloveOutput* fox) {
+  if (topic == "DriveState") return std::make_unique<TypedChannel<cdpr_DriveState, recording::DriveState>>(host, channel, record, fox);
+  if (topic == "CableTension") return std::make_unique<TypedChannel<cdpr_CableTension, recording::CableTension>>(host, channel, record, fox);
+  if (topic == "PlatformSetpoint") return std::make_unique<TypedChannel<cdpr_PlatformSetpoint, recording::PlatformSetpoint>>(host, channel, record, fox);
+  if (topic == "ControlStatus") return std::make_unique<TypedChannel<cdpr_ControlStatus, recording::ControlStatus>>(host, channel, record, fox);
+  if (topic == "PayloadEstimate") return std::make_unique<TypedChannel<cdpr_PayloadEstimate, recording::PayloadEstimate>>(host, channel, record, fox);
+  if (topic == "PoseEstimate") return std::make_unique<TypedChannel<cdpr_PoseEstimate, recording::PoseEstimate>>(host, channel, record, fox);
+  if (topic == "SafetyState") return std::make_unique<TypedChannel<cdpr_SafetyState, recording::SafetyState>>(host, channel, record, fox);
+  if (topic == "MotionStatus") return std::make_unique<TypedChannel<cdpr_MotionStatus, recording::MotionStatus>>(host, channel, record, fox);
+  if (topic == "SimTruth") return std::make_unique<TypedChannel<cdpr_SimTruth, recording::SimTruth>>(host, channel, record, fox);
   throw std::invalid_argument("--topics: unknown topic '" + topic + "'");
 }
 
@@ -182,6 +211,8 @@ const std::vector<std::string>& supported_topics() {
   return topics;
 }
 
+std::string channel_topic(const std::string& dds_topic) { return "/" + dds_topic; }
+
 void add_recorder_options(CLI::App& app, RecorderOptions& options) {
   runtime::add_service_options(app, options.service);
   app.add_option("--topics", options.topics, "comma-separated topics to record (default: all supported)")
@@ -194,6 +225,11 @@ void add_recorder_options(CLI::App& app, RecorderOptions& options) {
                  "[MiB] disk budget of the folder, oldest files deleted, 0 = no limit")
       ->capture_default_str();
   app.add_option("--chunk-kb", options.chunk_kb, "[KiB] MCAP chunk size, 0 = no chunks")->capture_default_str();
+  app.add_option("--compression", options.compression, "MCAP chunk compression: zstd, lz4 or none")
+      ->capture_default_str();
+  app.add_option("--foxglove-hz", options.foxglove_hz,
+                 "[Hz] rate of the Foxglove channels (/tf, /cell/scene, /cell/pose_*) derived from PoseEstimate, 0 = off")
+      ->capture_default_str();
   app.add_option("--prefix", options.prefix, "file name prefix (default cdpr-<partition>)");
 }
 
@@ -224,6 +260,7 @@ RotationOptions rotation_options(const RecorderOptions& options, const std::stri
   check_non_negative(options.max_file_s, "--max-file-s", "s");
   check_non_negative(options.max_total_mb, "--max-total-mb", "MiB");
   check_non_negative(options.chunk_kb, "--chunk-kb", "KiB");
+  check_non_negative(options.foxglove_hz, "--foxglove-hz", "Hz");
   if (options.out_dir.empty()) throw std::invalid_argument("--out: empty folder name");
   RotationOptions out;
   out.directory = options.out_dir;
@@ -232,6 +269,11 @@ RotationOptions rotation_options(const RecorderOptions& options, const std::stri
   out.max_file_ns = std::llround(options.max_file_s * 1e9);
   out.max_total_bytes = static_cast<std::uint64_t>(std::llround(options.max_total_mb * 1024.0 * 1024.0));
   out.writer.chunk_size = static_cast<std::uint64_t>(std::llround(options.chunk_kb * 1024.0));
+  try {
+    out.writer.compression = mcap::parse_compression(options.compression);
+  } catch (const std::invalid_argument&) {
+    throw std::invalid_argument("--compression: '" + options.compression + "', expected zstd, lz4 or none");
+  }
   out.writer.profile = "";
   out.writer.library = std::string("cdpr-recorder ") + CDPR_VERSION;
   if (out.max_total_bytes > 0 && out.max_file_bytes == 0) {
@@ -262,6 +304,7 @@ struct RecorderService::Impl {
   CellModel cell;
   std::vector<std::string> topics;
   runtime::ServiceHost host;
+  std::unique_ptr<FoxgloveOutput> foxglove;             // when PoseEstimate is recorded and --foxglove-hz > 0
   std::vector<std::unique_ptr<TopicChannel>> channels;  // [0] is DriveState (the clock)
   std::unique_ptr<RecordingFiles> files;
   DriveClock clock;
@@ -270,6 +313,47 @@ struct RecorderService::Impl {
 
 namespace {
 CellModel load(const RecorderOptions& options) { return runtime::load_cell(options.service.cell_file); }
+
+// The cell file as an attachment and the run's parameters as the "cdpr.run" metadata record.
+FileExtras file_extras(const RecorderOptions& options, const CellModel& cell, const runtime::ServiceHost& host,
+                       const RotationOptions& rotation) {
+  namespace fs = std::filesystem;
+  const fs::path cell_path(options.service.cell_file);
+  std::ifstream in(cell_path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read the cell file '" + cell_path.string() + "' to attach it");
+  std::ostringstream text;
+  text << in.rdbuf();
+  std::error_code error;
+  const auto modified = fs::last_write_time(cell_path, error);
+  std::uint64_t create_time = 0;
+  if (!error) {
+    // The file clock's time as wall clock time (both read now).
+    const auto age = fs::file_time_type::clock::now() - modified;
+    const auto system = std::chrono::system_clock::now() - std::chrono::duration_cast<std::chrono::system_clock::duration>(age);
+    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(system.time_since_epoch()).count();
+    create_time = ns > 0 ? static_cast<std::uint64_t>(ns) : 0;
+  }
+  FileExtras extras;
+  extras.attachments.push_back({cell_path.filename().string(), "text/plain", text.str(), create_time});
+  extras.metadata.push_back(
+      {"cdpr.run",
+       {{"cell", cell.name},
+        {"cell_file", cell_path.string()},
+        {"partition", host.partition()},
+        {"domain", options.service.domain_id ? std::to_string(*options.service.domain_id) : std::string("default")},
+        {"rate_hz", number(cell.control.rate)},
+        {"cable_count", std::to_string(cell.cables.size())},
+        {"tension_min", number(cell.tension.min)},
+        {"tension_max", number(cell.tension.max)},
+        {"topics", options.topics},
+        {"recorder_version", CDPR_VERSION},
+        {"compression", std::string(mcap::compression_name(rotation.writer.compression))},
+        {"chunk_bytes", std::to_string(rotation.writer.chunk_size)},
+        {"max_file_bytes", std::to_string(rotation.max_file_bytes)},
+        {"max_file_ns", std::to_string(rotation.max_file_ns)},
+        {"max_total_bytes", std::to_string(rotation.max_total_bytes)}}});
+  return extras;
+}
 }  // namespace
 
 RecorderService::Impl::Impl(RecorderOptions o)
@@ -289,24 +373,35 @@ RecorderService::Impl::Impl(RecorderOptions o)
                           {"tension_max", number(cell.tension.max)},
                           {"tension_slack_alarm", number(cell.tension.slack_alarm)},
                           {"tension_trip", number(cell.tension.trip)}};
-  for (const auto& topic : topics) specs.push_back({topic, descriptor_of(topic), metadata});
-  files = std::make_unique<RecordingFiles>(rotation, std::move(specs));
+  for (const auto& topic : topics) specs.push_back({channel_topic(topic), descriptor_of(topic), metadata});
+  const bool with_pose = std::find(topics.begin(), topics.end(), "PoseEstimate") != topics.end();
+  if (with_pose && options.foxglove_hz > 0.0) {
+    const auto decimation = static_cast<std::uint32_t>(std::max(1.0, std::round(cell.control.rate / options.foxglove_hz)));
+    const std::size_t first = specs.size();
+    foxglove = std::make_unique<FoxgloveOutput>(
+        FoxgloveOutput{FoxgloveTrack(cell, decimation, cell.control.rate), first, first + 1, first + 2, first + 3});
+    specs.push_back({"/tf", ::foxglove::FrameTransforms::descriptor(), {}});
+    specs.push_back({"/cell/scene", ::foxglove::SceneUpdate::descriptor(), {}});
+    specs.push_back({"/cell/pose_estimate", ::foxglove::PoseInFrame::descriptor(), {}});
+    specs.push_back({"/cell/pose_setpoint", ::foxglove::PoseInFrame::descriptor(), {}});
+  }
+  files = std::make_unique<RecordingFiles>(rotation, std::move(specs), file_extras(options, cell, host, rotation));
 
   // DriveState first (the clock), recorded or not; then the others in --topics order.
   const auto drive = std::find(topics.begin(), topics.end(), "DriveState");
   channels.push_back(make_channel("DriveState", host, drive != topics.end() ? static_cast<std::size_t>(drive - topics.begin()) : 0,
-                                  drive != topics.end()));
+                                  drive != topics.end(), nullptr));
   for (std::size_t i = 0; i < topics.size(); ++i) {
     if (topics[i] == "DriveState") continue;
-    channels.push_back(make_channel(topics[i], host, i, true));
+    channels.push_back(make_channel(topics[i], host, i, true, foxglove.get()));
   }
   for (std::size_t i = 0; i < channels.size(); ++i) {
     waitset.attach(channels[i]->reader(), static_cast<dds::WaitSet::Token>(i + 1));
   }
   waitset.attach(host.stop_guard(), kStopToken);
-  spdlog::info("recorder: cell {} partition '{}', topics {}, folder '{}', prefix '{}', max file {} MiB / {} s, budget {} MiB, chunk {} KiB",
+  spdlog::info("recorder: cell {} partition '{}', topics {}, folder '{}', prefix '{}', max file {} MiB / {} s, budget {} MiB, chunk {} KiB {}",
                cell.name, host.partition(), options.topics, rotation.directory.string(), rotation.prefix,
-               options.max_file_mb, options.max_file_s, options.max_total_mb, options.chunk_kb);
+               options.max_file_mb, options.max_file_s, options.max_total_mb, options.chunk_kb, options.compression);
 }
 
 std::size_t RecorderService::Impl::drain_all() {

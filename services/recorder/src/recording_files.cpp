@@ -33,8 +33,8 @@ void validate(const RotationOptions& options) {
   }
 }
 
-RecordingFiles::RecordingFiles(RotationOptions options, std::vector<ChannelSpec> channels)
-    : options_(std::move(options)), channels_(std::move(channels)) {
+RecordingFiles::RecordingFiles(RotationOptions options, std::vector<ChannelSpec> channels, FileExtras extras)
+    : options_(std::move(options)), channels_(std::move(channels)), extras_(std::move(extras)) {
   validate(options_);
   for (const ChannelSpec& c : channels_) {
     if (c.descriptor == nullptr) throw std::invalid_argument("channel '" + c.topic + "' without a message type");
@@ -77,6 +77,14 @@ void RecordingFiles::open_next() {
         {reinterpret_cast<const std::uint8_t*>(fds.data()), fds.size()});
     channel_ids_[i] = writer_.add_channel(schema, channels_[i].topic, "protobuf", channels_[i].metadata);
   }
+  for (const FileAttachment& a : extras_.attachments) {
+    writer_.add_attachment({.name = a.name,
+                            .media_type = a.media_type,
+                            .log_time = a.create_time,
+                            .create_time = a.create_time,
+                            .data = {reinterpret_cast<const std::uint8_t*>(a.data.data()), a.data.size()}});
+  }
+  for (const NamedMetadata& m : extras_.metadata) writer_.add_metadata(m.name, m.metadata);
   files_.push_back(path);
   file_has_messages_ = false;
   enforce_budget();
@@ -125,10 +133,17 @@ void RecordingFiles::write(std::size_t channel, const google::protobuf::Message&
   if (!writer_.is_open()) {
     open_next();
   } else if (file_has_messages_) {
-    const bool too_big = options_.max_file_bytes > 0 &&
+    bool too_big = options_.max_file_bytes > 0 &&
                          writer_.projected_size() + buffer_.size() + kMessageOverhead + 16 + 48 > options_.max_file_bytes;
     const bool too_long = options_.max_file_ns > 0 && publish_time >= file_first_publish_time_ &&
                           publish_time - file_first_publish_time_ >= static_cast<std::uint64_t>(options_.max_file_ns);
+    if (too_big && !too_long && writer_.open_chunk_bytes() > 0) {
+      // The open chunk counts uncompressed; compressed, it may leave room for more chunks.
+      writer_.flush_chunk();
+      if (writer_.projected_size() + buffer_.size() + kMessageOverhead + 16 + 48 <= options_.max_file_bytes) {
+        too_big = false;
+      }
+    }
     if (too_big || too_long) open_next();
   }
   if (!file_has_messages_) {

@@ -6,7 +6,9 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <map>
+#include <sstream>
 #include <optional>
 #include <thread>
 
@@ -24,6 +26,13 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
 TEST(RecorderIntegration, RecordsEveryDriveCycleWithRotationAndBudget) {
   const CellModel& cell = test::cell("romp");
   TestSummary summary;
@@ -34,7 +43,7 @@ TEST(RecorderIntegration, RecordsEveryDriveCycleWithRotationAndBudget) {
   group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 200}));
   group.start(env.service("recorder", {"--out", out.string(), "--topics", "DriveState,SimTruth,ControlStatus,SafetyState",
                                        "--max-file-s", "0.5", "--max-file-mb", "0.25", "--max-total-mb", "1.0",
-                                       "--chunk-kb", "64"}));
+                                       "--chunk-kb", "64", "--compression", "none"}));
   auto ready = group.wait_ready({"sim", "recorder"}, kReadyTimeout);
   ASSERT_TRUE(ready) << ready.message;
   DdsProbe probe(env);
@@ -77,7 +86,7 @@ TEST(RecorderIntegration, RecordsEveryDriveCycleWithRotationAndBudget) {
     bool file_first = true;
     const auto result = mcap::McapReader(path).read([&](const mcap::MessageView& m) {
       ++per_topic[m.channel.topic];
-      if (m.channel.topic != "DriveState") return;
+      if (m.channel.topic != "/DriveState") return;
       recording::DriveState d;
       ASSERT_TRUE(d.ParseFromArray(m.data.data(), static_cast<int>(m.data.size())));
       EXPECT_EQ(m.publish_time, static_cast<std::uint64_t>(d.stamp_ns()));
@@ -96,6 +105,15 @@ TEST(RecorderIntegration, RecordsEveryDriveCycleWithRotationAndBudget) {
     EXPECT_EQ(result.statistics_message_count, result.message_count) << path;
     EXPECT_EQ(result.channels.size(), 4U);
     EXPECT_EQ(result.channels.begin()->second.metadata.at("cell"), "romp");
+    // Every file attaches the cell file and carries the run's parameters.
+    ASSERT_EQ(result.attachments.size(), 1U) << path;
+    EXPECT_EQ(result.attachments[0].name, "romp.textproto");
+    EXPECT_EQ(std::string(result.attachments[0].data.begin(), result.attachments[0].data.end()),
+              read_text(cell_file("romp")));
+    ASSERT_EQ(result.metadata.size(), 1U) << path;
+    EXPECT_EQ(result.metadata[0].name, "cdpr.run");
+    EXPECT_EQ(result.metadata[0].metadata.at("compression"), "");
+    EXPECT_EQ(result.metadata[0].metadata.at("topics"), "DriveState,SimTruth,ControlStatus,SafetyState");
     EXPECT_LT(file_last_stamp - file_first_stamp, 500'000'000U) << path << ": more than 0.5 s of drive time";
   }
   ASSERT_TRUE(previous.has_value());
@@ -106,8 +124,8 @@ TEST(RecorderIntegration, RecordsEveryDriveCycleWithRotationAndBudget) {
   EXPECT_EQ(files.front().filename().string().find("-0001.mcap"), std::string::npos);
   EXPECT_GT(first_cycle, 0U);
   EXPECT_GE(files.size(), 3U);
-  EXPECT_GT(per_topic["SimTruth"], 0U);
-  EXPECT_GT(per_topic["ControlStatus"], 0U);
+  EXPECT_GT(per_topic["/SimTruth"], 0U);
+  EXPECT_GT(per_topic["/ControlStatus"], 0U);
   summary["files_kept"] = files.size();
   summary["bytes_kept"] = total_bytes;
   summary["first_cycle_kept"] = first_cycle;

@@ -7,7 +7,7 @@ import { dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
 
 const here = dirname(fileURLToPath(import.meta.url));
-const required = ["@mcap/core", "protobufjs"];
+const required = ["@mcap/core", "protobufjs", "fzstd", "lz4js"];
 const missing = required.filter((name) => !existsSync(join(here, "node_modules", name, "package.json")));
 if (missing.length > 0) {
   console.log(`SKIPPED: node modules missing (${missing.join(", ")}); run 'npm ci --prefix tests/record/node' first`);

@@ -1,7 +1,9 @@
 // ctest report_browser_charts: writes a synthetic recording (report_sample_writer), runs
 // `cdpr report` on it, opens the HTML in headless Chromium (playwright-core, /usr/bin/chromium)
 // offline, and checks that every chart rendered with data (an SVG path with >= 2 points per
-// series, the tension limit lines, the stop events) and that no request left the page. Saves a
+// series, the tension limit lines, the stop events), that the interactive plots zoom on a drag,
+// pan on shift + drag, read out the cursor's values and reset on a double-click, and that no
+// request left the page. Saves a
 // screenshot next to the report in $CDPR_REPORT_OUT_DIR. Exits 77 (skipped) without
 // node_modules (`npm ci --prefix tests/report/node`) or without Chromium.
 import { spawnSync } from "node:child_process";
@@ -106,6 +108,47 @@ try {
   }
   check(charts.find((c) => c.id === "tensions")?.limits === 3, "tension chart without its 3 limit lines");
   check(charts.find((c) => c.id === "safety")?.events === 3, "safety chart without its 3 event markers");
+  // Interactive plots (uPlot): a drag on a chart zooms it, shift + drag pans it, the legend reads
+  // the values under the cursor, double-click resets.
+  const range = (id) => page.evaluate((chartId) => {
+    const x = window.cdprCharts[chartId].scales.x;
+    return [x.min, x.max];
+  }, id);
+  const over = await page.$('div.chart[data-chart="tensions"] .u-over');
+  check(over !== null, "tension chart has no interactive plot");
+  if (over) {
+    await over.scrollIntoViewIfNeeded();
+    const box = await over.boundingBox();
+    const full = await range("tensions");
+    await page.mouse.move(box.x + box.width * 0.3, box.y + box.height / 2);
+    await page.mouse.down();
+    await page.mouse.move(box.x + box.width * 0.45, box.y + box.height / 2, { steps: 5 });
+    await page.mouse.move(box.x + box.width * 0.6, box.y + box.height / 2, { steps: 5 });
+    await page.mouse.up();
+    const zoomed = await range("tensions");
+    const span = (r) => r[1] - r[0];
+    check(span(zoomed) < 0.5 * span(full) && zoomed[0] > full[0] && zoomed[1] < full[1],
+      `drag did not zoom: ${JSON.stringify(full)} -> ${JSON.stringify(zoomed)}`);
+    await page.keyboard.down("Shift");
+    await page.mouse.move(box.x + box.width * 0.6, box.y + box.height / 2);
+    await page.mouse.down();
+    await page.mouse.move(box.x + box.width * 0.4, box.y + box.height / 2, { steps: 5 });
+    await page.mouse.up();
+    await page.keyboard.up("Shift");
+    const panned = await range("tensions");
+    check(Math.abs(span(panned) - span(zoomed)) < 1e-6 * span(full) && panned[0] > zoomed[0],
+      `shift + drag did not pan: ${JSON.stringify(zoomed)} -> ${JSON.stringify(panned)}`);
+    await page.mouse.move(box.x + box.width * 0.5, box.y + box.height / 2);
+    const readout = await page.$$eval('div.chart[data-chart="tensions"] .u-legend .u-value', (cells) =>
+      cells.map((c) => c.textContent));
+    check(readout.length >= 9 && readout.slice(0, 9).every((v) => v !== "-" && !Number.isNaN(Number(v))),
+      `cursor readout ${JSON.stringify(readout)}`);
+    await page.mouse.dblclick(box.x + box.width * 0.5, box.y + box.height / 2);
+    const reset = await range("tensions");
+    check(Math.abs(span(reset) - span(full)) < 1e-6 * span(full), `double-click did not reset: ${JSON.stringify(reset)}`);
+  }
+  const interactive = await page.$$eval("div.chart .u-over", (els) => els.length);
+  check(interactive === Object.keys(expected).length, `${interactive} interactive plots`);
   const rows = await page.$$eval("#events tr", (trs) => trs.length - 1);
   check(rows === 3, `events table has ${rows} rows`);
   check(external.length === 0, `requests outside the file: ${external.join(", ")}`);

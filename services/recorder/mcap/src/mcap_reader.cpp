@@ -6,6 +6,9 @@
 #include <memory>
 #include <utility>
 
+#include <lz4frame.h>
+#include <zstd.h>
+
 #include "cdpr/mcap/crc32.hpp"
 
 namespace cdpr::mcap {
@@ -77,6 +80,54 @@ class Cursor {
   std::size_t pos_{0};
 };
 
+// Decompresses a chunk's records into `out` (uncompressed_size bytes); throws McapError naming the
+// chunk's offset and the compression.
+void decompress(const std::string& compression, std::span<const std::uint8_t> in, std::uint64_t uncompressed_size,
+                std::vector<std::uint8_t>& out, std::uint64_t offset) {
+  const std::string where = "MCAP chunk at offset " + std::to_string(offset) + " (" + compression + "): ";
+  if (uncompressed_size > (1ULL << 34)) {
+    throw McapError(where + "uncompressed_size " + std::to_string(uncompressed_size) + " is implausible");
+  }
+  out.resize(static_cast<std::size_t>(uncompressed_size));
+  if (compression == "zstd") {
+    const std::size_t n = ZSTD_decompress(out.data(), out.size(), in.data(), in.size());
+    if (ZSTD_isError(n) != 0U) throw McapError(where + ZSTD_getErrorName(n));
+    if (n != out.size()) {
+      throw McapError(where + "decompressed to " + std::to_string(n) + " bytes, uncompressed_size says " +
+                      std::to_string(uncompressed_size));
+    }
+    return;
+  }
+  if (compression == "lz4") {
+    LZ4F_dctx* context = nullptr;
+    if (LZ4F_isError(LZ4F_createDecompressionContext(&context, LZ4F_VERSION)) != 0U) {
+      throw McapError(where + "cannot create an lz4 decompression context");
+    }
+    std::size_t in_pos = 0;
+    std::size_t out_pos = 0;
+    std::size_t hint = 1;
+    while (hint != 0 && in_pos < in.size()) {
+      std::size_t out_size = out.size() - out_pos;
+      std::size_t in_size = in.size() - in_pos;
+      hint = LZ4F_decompress(context, out.data() + out_pos, &out_size, in.data() + in_pos, &in_size, nullptr);
+      if (LZ4F_isError(hint) != 0U) {
+        LZ4F_freeDecompressionContext(context);
+        throw McapError(where + LZ4F_getErrorName(hint));
+      }
+      in_pos += in_size;
+      out_pos += out_size;
+      if (in_size == 0 && out_size == 0) break;  // no progress: output full or input truncated
+    }
+    LZ4F_freeDecompressionContext(context);
+    if (hint != 0 || out_pos != out.size()) {
+      throw McapError(where + "decompressed to " + std::to_string(out_pos) + " bytes of " +
+                      std::to_string(uncompressed_size) + (hint != 0 ? ", frame incomplete" : ""));
+    }
+    return;
+  }
+  throw McapError(where + "unknown compression, expected '', 'zstd' or 'lz4'");
+}
+
 class Parser {
  public:
   Parser(ReadResult& result, const std::function<void(const MessageView&)>& on_message)
@@ -142,24 +193,27 @@ class Parser {
         const auto crc = c.u32();
         const auto compression = c.string();
         const auto size = c.u64();
+        const auto stored = c.take(size);
+        std::span<const std::uint8_t> records = stored;
         if (!compression.empty()) {
-          throw McapError("MCAP chunk at offset " + std::to_string(offset) + " compressed with '" + compression +
-                          "' (only uncompressed chunks are supported)");
-        }
-        if (size != uncompressed_size) {
+          decompress(compression, stored, uncompressed_size, decompressed_, offset);
+          records = decompressed_;
+        } else if (size != uncompressed_size) {
           throw McapError("MCAP chunk at offset " + std::to_string(offset) + ": records size " + std::to_string(size) +
                           " != uncompressed_size " + std::to_string(uncompressed_size));
         }
-        const auto records = c.take(size);
         if (crc != 0 && crc32(records) != crc) {
           throw McapError("MCAP chunk at offset " + std::to_string(offset) + ": CRC mismatch");
         }
+        ++result_.chunk_compressions[compression];
         ++result_.chunk_count;
+        // Offsets inside a chunk count in its uncompressed records.
         const std::uint64_t base = offset + content.size() - size;
         std::size_t pos = 0;
         while (pos < records.size()) {
           if (records.size() - pos < kRecordPrefixSize) throw McapError("MCAP chunk record prefix truncated");
           const auto op = static_cast<Opcode>(records[pos]);
+          if (op == Opcode::chunk) throw McapError("MCAP chunk at offset " + std::to_string(offset) + " holds a chunk");
           const auto length = read_u64(records.data() + pos + 1);
           if (length > records.size() - pos - kRecordPrefixSize) throw McapError("MCAP chunk record truncated");
           record(op, records.subspan(pos + kRecordPrefixSize, length), base + pos);
@@ -170,14 +224,39 @@ class Parser {
       case Opcode::message_index:
         ++result_.message_index_count;
         break;
+      case Opcode::attachment: {
+        AttachmentInfo a;
+        a.log_time = c.u64();
+        a.create_time = c.u64();
+        a.name = c.string();
+        a.media_type = c.string();
+        const auto n = c.u64();
+        const auto data = c.take(static_cast<std::size_t>(n));
+        const std::size_t covered = content.size() - c.remaining();
+        const auto crc = c.u32();
+        if (crc != 0 && crc32(content.first(covered)) != crc) {
+          throw McapError("MCAP attachment '" + a.name + "' at offset " + std::to_string(offset) + ": CRC mismatch");
+        }
+        a.data.assign(data.begin(), data.end());
+        result_.attachments.push_back(std::move(a));
+        break;
+      }
+      case Opcode::metadata: {
+        MetadataInfo m;
+        m.name = c.string();
+        m.metadata = c.string_map();
+        result_.metadata.push_back(std::move(m));
+        break;
+      }
       default:
-        break;  // attachments, metadata...: skipped
+        break;  // other records: skipped
     }
   }
 
  private:
   ReadResult& result_;
   const std::function<void(const MessageView&)>& on_message_;
+  std::vector<std::uint8_t> decompressed_;
 };
 
 }  // namespace
@@ -255,6 +334,10 @@ ReadResult McapReader::read(const std::function<void(const MessageView&)>& on_me
         }
       } else if (opcode == Opcode::chunk_index) {
         ++result.summary_chunk_indexes;
+      } else if (opcode == Opcode::attachment_index) {
+        ++result.summary_attachment_indexes;
+      } else if (opcode == Opcode::metadata_index) {
+        ++result.summary_metadata_indexes;
       }
     } else {
       data_crc = crc32_update(data_crc, prefix);

@@ -6,12 +6,34 @@
 #include <limits>
 #include <stdexcept>
 
+#include <lz4frame.h>
+#include <zstd.h>
+
 #include "cdpr/mcap/crc32.hpp"
 
 namespace cdpr::mcap {
 
 namespace {
 constexpr std::size_t kMessageFieldsSize = 2 + 4 + 8 + 8;  // channel_id, sequence, log_time, publish_time
+}
+
+std::string_view compression_name(Compression compression) noexcept {
+  switch (compression) {
+    case Compression::zstd:
+      return "zstd";
+    case Compression::lz4:
+      return "lz4";
+    case Compression::none:
+      break;
+  }
+  return "";
+}
+
+Compression parse_compression(std::string_view name) {
+  if (name == "zstd") return Compression::zstd;
+  if (name == "lz4") return Compression::lz4;
+  if (name == "none" || name.empty()) return Compression::none;
+  throw std::invalid_argument("MCAP compression '" + std::string(name) + "': expected zstd, lz4 or none");
 }
 
 McapWriter::~McapWriter() {
@@ -35,10 +57,18 @@ void McapWriter::open(const std::filesystem::path& path, WriterOptions options) 
   channels_.clear();
   statistics_ = {};
   chunk_.clear();
-  if (options_.chunk_size > 0) chunk_.reserve(static_cast<std::size_t>(options_.chunk_size) + (64U << 10));
+  if (options_.chunk_size > 0) {
+    const auto reserve = static_cast<std::size_t>(options_.chunk_size) + (64U << 10);
+    chunk_.reserve(reserve);
+    if (options_.compression != Compression::none) compressed_.reserve(reserve + reserve / 128 + (64U << 10));
+  }
   chunk_has_messages_ = false;
   chunk_index_.clear();
   chunk_indexes_.clear();
+  attachment_indexes_.clear();
+  metadata_indexes_.clear();
+  index_records_bytes_ = 0;
+  compressed_.clear();
   summary_records_bytes_ = 0;
   pending_index_entries_ = 0;
   emit(kMagic);
@@ -175,30 +205,66 @@ void McapWriter::write(const MessageRecord& message) {
   }
 }
 
+bool McapWriter::compress_chunk() {
+  const std::span<const std::uint8_t> records = chunk_.bytes();
+  switch (options_.compression) {
+    case Compression::none:
+      return false;
+    case Compression::zstd: {
+      compressed_.resize(ZSTD_compressBound(records.size()));
+      const int level = options_.compression_level != 0 ? options_.compression_level : ZSTD_CLEVEL_DEFAULT;
+      const std::size_t n = ZSTD_compress(compressed_.data(), compressed_.size(), records.data(), records.size(), level);
+      if (ZSTD_isError(n) != 0U) {
+        throw std::runtime_error("MCAP file '" + path_.string() + "': zstd compression failed: " + ZSTD_getErrorName(n));
+      }
+      compressed_.resize(n);
+      break;
+    }
+    case Compression::lz4: {
+      LZ4F_preferences_t preferences{};
+      preferences.frameInfo.blockMode = LZ4F_blockIndependent;
+      preferences.frameInfo.contentSize = records.size();
+      preferences.compressionLevel = options_.compression_level;
+      compressed_.resize(LZ4F_compressFrameBound(records.size(), &preferences));
+      const std::size_t n =
+          LZ4F_compressFrame(compressed_.data(), compressed_.size(), records.data(), records.size(), &preferences);
+      if (LZ4F_isError(n) != 0U) {
+        throw std::runtime_error("MCAP file '" + path_.string() + "': lz4 compression failed: " + LZ4F_getErrorName(n));
+      }
+      compressed_.resize(n);
+      break;
+    }
+  }
+  return compressed_.size() < records.size();
+}
+
 void McapWriter::flush_chunk() {
-  if (chunk_.size() == 0) return;
+  if (file_ == nullptr || options_.chunk_size == 0 || chunk_.size() == 0) return;
   ChunkIndexEntry index{};
   index.message_start_time = chunk_has_messages_ ? chunk_start_time_ : 0;
   index.message_end_time = chunk_has_messages_ ? chunk_end_time_ : 0;
   index.chunk_start_offset = offset_;
-  index.compressed_size = chunk_.size();
+  const bool compressed = compress_chunk();
+  const std::span<const std::uint8_t> stored = compressed ? std::span<const std::uint8_t>(compressed_) : chunk_.bytes();
+  index.compression = compressed ? std::string(compression_name(options_.compression)) : std::string();
+  index.compressed_size = stored.size();
   index.uncompressed_size = chunk_.size();
   const std::uint32_t crc = options_.compute_crcs ? crc32(chunk_.bytes()) : 0;
   // Chunk: message_start_time, message_end_time, uncompressed_size, uncompressed_crc,
-  // compression (empty = none), records (uint64 length + bytes).
+  // compression ("" = none), records (uint64 length + bytes, compressed).
   scratch_.clear();
   scratch_.u64(index.message_start_time);
   scratch_.u64(index.message_end_time);
   scratch_.u64(chunk_.size());
   scratch_.u32(crc);
-  scratch_.string("");
-  scratch_.u64(chunk_.size());
+  scratch_.string(index.compression);
+  scratch_.u64(stored.size());
   record_.clear();
   record_.u8(static_cast<std::uint8_t>(Opcode::chunk));
-  record_.u64(scratch_.size() + chunk_.size());
+  record_.u64(scratch_.size() + stored.size());
   record_.raw(scratch_.bytes());
   emit(record_.bytes());
-  emit(chunk_.bytes());
+  emit(stored);
   index.chunk_length = offset_ - index.chunk_start_offset;
 
   // One MessageIndex per channel with messages in this chunk, sorted by log time.
@@ -227,6 +293,39 @@ void McapWriter::flush_chunk() {
   pending_index_entries_ = 0;
 }
 
+void McapWriter::add_attachment(const AttachmentRecord& attachment) {
+  if (file_ == nullptr) throw std::logic_error("McapWriter::add_attachment: no open file");
+  // Attachment: log_time, create_time, name, media_type, data (uint64 length + bytes), crc over
+  // every field before it.
+  scratch_.clear();
+  scratch_.u64(attachment.log_time);
+  scratch_.u64(attachment.create_time);
+  scratch_.string(attachment.name);
+  scratch_.string(attachment.media_type);
+  scratch_.u64(attachment.data.size());
+  scratch_.raw(attachment.data);
+  const std::uint32_t crc = options_.compute_crcs ? crc32(scratch_.bytes()) : 0;
+  scratch_.u32(crc);
+  const std::uint64_t start = offset_;
+  emit_record(Opcode::attachment, scratch_);
+  attachment_indexes_.push_back({start, offset_ - start, attachment.log_time, attachment.create_time,
+                                 attachment.data.size(), attachment.name, attachment.media_type});
+  index_records_bytes_ += kRecordPrefixSize + 8 * 5 + 8 + attachment.name.size() + attachment.media_type.size();
+  statistics_.attachment_count = static_cast<std::uint32_t>(attachment_indexes_.size());
+}
+
+void McapWriter::add_metadata(std::string_view name, const Metadata& metadata) {
+  if (file_ == nullptr) throw std::logic_error("McapWriter::add_metadata: no open file");
+  scratch_.clear();
+  scratch_.string(name);
+  scratch_.string_map(metadata);
+  const std::uint64_t start = offset_;
+  emit_record(Opcode::metadata, scratch_);
+  metadata_indexes_.push_back({start, offset_ - start, std::string(name)});
+  index_records_bytes_ += kRecordPrefixSize + 8 * 2 + 4 + name.size();
+  statistics_.metadata_count = static_cast<std::uint32_t>(metadata_indexes_.size());
+}
+
 std::uint64_t McapWriter::projected_size() const noexcept {
   const std::uint64_t channels = channels_.size();
   std::uint64_t size = bytes_written();
@@ -239,8 +338,9 @@ std::uint64_t McapWriter::projected_size() const noexcept {
   size += kRecordPrefixSize + 4;                                    // DataEnd
   size += summary_records_bytes_;                                   // Schema + Channel copies
   size += kRecordPrefixSize + 46 + channels * 10;                   // Statistics
-  size += chunks * (kRecordPrefixSize + 8 * 4 + 4 + channels * 10 + 8 + 4 + 16);  // ChunkIndex
-  size += 4 * (kRecordPrefixSize + 17);                             // SummaryOffsets
+  size += chunks * (kRecordPrefixSize + 8 * 4 + 4 + channels * 10 + 8 + 4 + 4 + 16);  // ChunkIndex
+  size += index_records_bytes_;                                     // AttachmentIndex + MetadataIndex
+  size += 6 * (kRecordPrefixSize + 17);                             // SummaryOffsets
   size += kRecordPrefixSize + 20 + kMagic.size();                   // Footer + magic
   return size;
 }
@@ -285,8 +385,8 @@ void McapWriter::close() {
     scratch_.u64(statistics_.message_count);
     scratch_.u16(statistics_.schema_count);
     scratch_.u32(statistics_.channel_count);
-    scratch_.u32(0);  // attachment_count
-    scratch_.u32(0);  // metadata_count
+    scratch_.u32(statistics_.attachment_count);
+    scratch_.u32(statistics_.metadata_count);
     scratch_.u32(statistics_.chunk_count);
     scratch_.u64(statistics_.message_start_time);
     scratch_.u64(statistics_.message_end_time);
@@ -310,10 +410,32 @@ void McapWriter::close() {
         scratch_.u64(offset);
       }
       scratch_.u64(c.message_index_length);
-      scratch_.string("");
+      scratch_.string(c.compression);
       scratch_.u64(c.compressed_size);
       scratch_.u64(c.uncompressed_size);
       append_record(summary, Opcode::chunk_index, scratch_);
+    }
+  });
+  group(Opcode::attachment_index, [&] {
+    for (const auto& a : attachment_indexes_) {
+      scratch_.clear();
+      scratch_.u64(a.offset);
+      scratch_.u64(a.length);
+      scratch_.u64(a.log_time);
+      scratch_.u64(a.create_time);
+      scratch_.u64(a.data_size);
+      scratch_.string(a.name);
+      scratch_.string(a.media_type);
+      append_record(summary, Opcode::attachment_index, scratch_);
+    }
+  });
+  group(Opcode::metadata_index, [&] {
+    for (const auto& m : metadata_indexes_) {
+      scratch_.clear();
+      scratch_.u64(m.offset);
+      scratch_.u64(m.length);
+      scratch_.string(m.name);
+      append_record(summary, Opcode::metadata_index, scratch_);
     }
   });
   const std::uint64_t summary_offset_start = summary_start + summary.size();

@@ -11,7 +11,14 @@
 //    the Unix epoch); publish_time = the drive stamp of the sample's cycle (DriveState.stamp_ns,
 //    CableTension.stamp_ns; for the other topics extrapolated from the latest DriveState:
 //    stamp + (cycle - drive_cycle) * period).
+//  - Channel topics are the DDS topic names with a leading '/' ("/DriveState"), as Foxglove and
+//    the MCAP tools name topics.
 //  - Channel metadata: cell name, partition, cell rate and tension limits (used by `cdpr report`).
+//  - When PoseEstimate is recorded, the Foxglove channels /tf, /cell/scene, /cell/pose_estimate and
+//    /cell/pose_setpoint (foxglove.* well-known schemas, foxglove_track.hpp) at --foxglove-hz.
+//  - Every file attaches the cell file (media type text/plain) and carries a Metadata record
+//    "cdpr.run" with the run's parameters (cell, partition, domain, rate, limits, topics, version,
+//    compression, chunk and rotation sizes).
 //  - Lifecycle on ServiceStatus: READY until the first sample, ACTIVE while recording, STOPPING on
 //    SIGINT/SIGTERM (the readers are drained and the file is closed), FINISHED. An I/O error
 //    (disk full...) is a FAULT: the file is closed as far as possible, exit code 1.
@@ -40,14 +47,20 @@ struct RecorderOptions {
   double max_file_s{0.0};              // [s] of drive time per file; 0 = no limit
   double max_total_mb{0.0};            // [MiB] budget of the folder; 0 = no limit
   double chunk_kb{1024.0};             // [KiB] MCAP chunk size; 0 = no chunks
+  std::string compression{"zstd"};     // chunk compression: zstd, lz4 or none
+  double foxglove_hz{50.0};            // [Hz] Foxglove channels from PoseEstimate; 0 = off
   std::string prefix{};                // file prefix; default cdpr-<partition>
 };
 
 // The topics the recorder can record, in the order of kDefaultTopics.
 [[nodiscard]] const std::vector<std::string>& supported_topics();
 
+// The MCAP channel topic of a DDS topic: "/" + name.
+[[nodiscard]] std::string channel_topic(const std::string& dds_topic);
+
 // Adds the service options (--cell --domain --partition --log-level --log-file) and
-// --topics --out --max-file-mb --max-file-s --max-total-mb --chunk-kb --prefix.
+// --topics --out --max-file-mb --max-file-s --max-total-mb --chunk-kb --compression --foxglove-hz
+// --prefix.
 void add_recorder_options(CLI::App& app, RecorderOptions& options);
 
 // The topic list of --topics, checked; throws std::invalid_argument naming the option and value.

@@ -4,7 +4,9 @@
 //
 // Files are named <prefix>-<UTC start yyyymmddTHHMMSSZ>-<sequence 0001...>.mcap, so the lexical
 // order is the age order (also across sessions with the same prefix). Each file is a complete
-// MCAP file (McapWriter) with one Schema + Channel per recorded topic, written when the file opens.
+// MCAP file (McapWriter) with one Schema + Channel per recorded topic, the attachments (the cell
+// file) and the metadata records (the run's parameters) of FileExtras, all written when the file
+// opens, so every file stands on its own.
 //
 // Rotation: a new file starts before a message that would push the current file past
 // max_file_bytes, or whose publish time (drive clock) is max_file_ns or more after the file's
@@ -34,9 +36,28 @@ struct RotationOptions {
 };
 
 struct ChannelSpec {
-  std::string topic;                                  // MCAP channel topic ("DriveState")
+  std::string topic;                                  // MCAP channel topic ("/DriveState")
   const google::protobuf::Descriptor* descriptor{};  // its Protobuf message type
   mcap::Metadata metadata{};                          // channel metadata (cell, limits...)
+};
+
+// A file attached to every recording file.
+struct FileAttachment {
+  std::string name;        // e.g. "romp.textproto"
+  std::string media_type;  // e.g. "text/plain"
+  std::string data;
+  std::uint64_t create_time{0};  // [ns] since the Unix epoch (the file's modification time)
+};
+
+struct NamedMetadata {
+  std::string name;  // e.g. "cdpr.run"
+  mcap::Metadata metadata;
+};
+
+// What every recording file carries besides its channels.
+struct FileExtras {
+  std::vector<FileAttachment> attachments;
+  std::vector<NamedMetadata> metadata;
 };
 
 // Throws std::invalid_argument naming the field: max_total_bytes needs max_file_bytes > 0 and
@@ -45,7 +66,7 @@ void validate(const RotationOptions& options);
 
 class RecordingFiles {
  public:
-  RecordingFiles(RotationOptions options, std::vector<ChannelSpec> channels);
+  RecordingFiles(RotationOptions options, std::vector<ChannelSpec> channels, FileExtras extras = {});
   ~RecordingFiles();
   RecordingFiles(const RecordingFiles&) = delete;
   RecordingFiles& operator=(const RecordingFiles&) = delete;
@@ -69,6 +90,7 @@ class RecordingFiles {
 
   RotationOptions options_;
   std::vector<ChannelSpec> channels_;
+  FileExtras extras_;
   std::vector<std::string> schema_data_;  // FileDescriptorSet per channel
   std::vector<std::uint16_t> channel_ids_;
   std::vector<std::uint32_t> sequences_;

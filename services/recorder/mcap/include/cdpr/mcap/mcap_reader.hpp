@@ -1,8 +1,9 @@
 #pragma once
-// McapReader: a small streaming MCAP reader (uncompressed chunks only), enough for the recorder's
-// own files: reads the records in file order, enters Chunk records, verifies the CRCs that are
-// not 0 (chunks, data section, summary) and hands every Message with its Channel and Schema to a
-// callback. Used by `cdpr report` and by the tests.
+// McapReader: a small streaming MCAP reader: reads the records in file order, enters Chunk records
+// (uncompressed, zstd or lz4 frame compressed, as other MCAP writers write them), verifies the
+// CRCs that are not 0 (chunks, attachments, data section, summary), collects Attachment and
+// Metadata records and hands every Message with its Channel and Schema to a callback. Used by
+// `cdpr report` and by the tests.
 //
 //   McapReader reader("run.mcap");                      // throws McapError on I/O / format errors
 //   const ReadResult result = reader.read([&](const MessageView& m) { ... });
@@ -49,12 +50,26 @@ struct MessageView {
   std::span<const std::uint8_t> data;
 };
 
+struct AttachmentInfo {
+  std::string name;
+  std::string media_type;
+  std::uint64_t log_time{0};     // [ns]
+  std::uint64_t create_time{0};  // [ns]
+  std::vector<std::uint8_t> data;
+};
+
+struct MetadataInfo {
+  std::string name;
+  Metadata metadata;
+};
+
 // What a complete read found.
 struct ReadResult {
   std::string profile;
   std::string library;
   std::uint64_t message_count{0};
   std::uint64_t chunk_count{0};
+  std::map<std::string, std::uint64_t> chunk_compressions;  // chunks per compression ("" = none)
   std::uint64_t message_index_count{0};
   bool has_data_end{false};
   bool has_summary{false};          // footer with a summary section
@@ -64,6 +79,10 @@ struct ReadResult {
   std::uint64_t summary_chunk_indexes{0};
   std::map<std::uint16_t, SchemaInfo> schemas;
   std::map<std::uint16_t, ChannelInfo> channels;
+  std::vector<AttachmentInfo> attachments;  // in file order
+  std::vector<MetadataInfo> metadata;       // in file order
+  std::uint64_t summary_attachment_indexes{0};
+  std::uint64_t summary_metadata_indexes{0};
   bool complete{false};             // ended with Footer + Magic (false: truncated file, e.g. crash)
 };
 
