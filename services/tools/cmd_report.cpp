@@ -396,8 +396,10 @@ function interactivePlot(target, chart, tmin, tmax, width) {
     return (ys[a] + f * (ys[b] - ys[a])).toPrecision(5);
   };
   const series = [{label: 'drive time [s]', value: (u, v) => v == null ? '-' : v.toFixed(3)}];
+  // The safety state holds until it changes: drawn as steps.
+  const stepped = chart.id === 'safety' ? uPlot.paths.stepped({align: 1}) : undefined;
   chart.series.forEach((s, i) => series.push({label: s.name, stroke: colors[i % colors.length], width: 1.2, spanGaps: true,
-    value: readout}));
+    value: readout, paths: stepped}));
   for (const l of chart.limits) series.push({label: l.name, stroke: '#c00', dash: [6, 4], width: 1, spanGaps: true, value: readout});
   let pan = null;
   const plot = new uPlot({

@@ -73,36 +73,65 @@ TEST(CliWorkspace, WritesReadableSvgPngAndPly) {
   for (const auto& f : {svg, png, ply}) std::filesystem::remove(f);
 }
 
-// The PNG is compressed (libpng) and libpng reads it back: the size of the image the tool drew, the
-// legend's and the slices' colours present, white background, under 100 KB.
+struct PngImage {
+  png_uint_32 width = 0, height = 0;
+  std::vector<std::uint8_t> rgb;  // 3 bytes a pixel
+};
+
+// Reads `path` back through libpng's simplified API as 8-bit RGB.
+PngImage read_png(const std::filesystem::path& path) {
+  png_image image{};
+  image.version = PNG_IMAGE_VERSION;
+  PngImage out;
+  if (png_image_begin_read_from_file(&image, path.c_str()) == 0) {
+    ADD_FAILURE() << path << ": " << image.message;
+    return out;
+  }
+  EXPECT_EQ(image.format & PNG_FORMAT_FLAG_COLOR, static_cast<png_uint_32>(PNG_FORMAT_FLAG_COLOR));
+  image.format = PNG_FORMAT_RGB;
+  out.rgb.resize(PNG_IMAGE_SIZE(image));
+  if (png_image_finish_read(&image, nullptr, out.rgb.data(), 0, nullptr) == 0) {
+    ADD_FAILURE() << path << ": " << image.message;
+    return out;
+  }
+  out.width = image.width;
+  out.height = image.height;
+  return out;
+}
+
+std::size_t count_colour(const PngImage& image, std::uint32_t colour) {
+  std::size_t n = 0;
+  for (std::size_t k = 0; k + 2 < image.rgb.size(); k += 3) {
+    const std::uint32_t c = (static_cast<std::uint32_t>(image.rgb[k]) << 16) |
+                            (static_cast<std::uint32_t>(image.rgb[k + 1]) << 8) | image.rgb[k + 2];
+    n += c == colour;
+  }
+  return n;
+}
+
+// The PNG is compressed (libpng) and libpng reads it back: the ROMP map at 0.2 m (1105 x 742
+// pixels, 2.46 MB as raw RGB) is below 100 KB; with a lower tension limit both the feasible
+// (green) and the infeasible (grey) cells are drawn on a white background.
 TEST(CliWorkspace, PngIsCompressedAndLibpngReadsItBack) {
   const auto png = temp("romp.png");
-  const auto r = run_cdpr("workspace --cell romp --step 0.2 --out " + png.string());
+  auto r = run_cdpr("workspace --cell romp --step 0.2 --out " + png.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto bytes = std::filesystem::file_size(png);
   EXPECT_LT(bytes, 100u * 1024u);
+  const PngImage full = read_png(png);
+  EXPECT_EQ(full.width, 1105u);
+  EXPECT_EQ(full.height, 742u);
+  EXPECT_LT(bytes * 10, static_cast<std::uintmax_t>(full.width) * full.height * 3);
+  EXPECT_GT(count_colour(full, 0x3a9d3a), 10000u);  // every point feasible: green slices
 
-  png_image image{};
-  image.version = PNG_IMAGE_VERSION;
-  ASSERT_NE(png_image_begin_read_from_file(&image, png.c_str()), 0) << image.message;
-  EXPECT_EQ(image.format & PNG_FORMAT_FLAG_COLOR, static_cast<png_uint_32>(PNG_FORMAT_FLAG_COLOR));
-  image.format = PNG_FORMAT_RGB;
-  std::vector<std::uint8_t> rgb(PNG_IMAGE_SIZE(image));
-  ASSERT_NE(png_image_finish_read(&image, nullptr, rgb.data(), 0, nullptr), 0) << image.message;
-  EXPECT_GT(image.width, 300u);
-  EXPECT_GT(image.height, 200u);
-  // Uncompressed RGB would be 3 bytes a pixel; the file is at least ten times smaller.
-  EXPECT_LT(bytes * 10, static_cast<std::uintmax_t>(image.width) * image.height * 3);
-  std::size_t white = 0, green = 0, grey = 0;
-  for (std::size_t k = 0; k + 2 < rgb.size(); k += 3) {
-    const std::uint32_t c = (static_cast<std::uint32_t>(rgb[k]) << 16) | (rgb[k + 1] << 8) | rgb[k + 2];
-    white += c == 0xffffff;
-    green += c == 0x3a9d3a;  // feasible
-    grey += c == 0xe3e3e3;   // not feasible
-  }
-  EXPECT_GT(white, rgb.size() / 3 / 4);
-  EXPECT_GT(green, 1000u);
-  EXPECT_GT(grey, 100u);
+  r = run_cdpr("workspace --cell romp --step 0.2 --tmax 1200 --out " + png.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const PngImage limited = read_png(png);
+  ASSERT_EQ(limited.rgb.size(), static_cast<std::size_t>(limited.width) * limited.height * 3);
+  EXPECT_GT(count_colour(limited, 0xffffff), limited.rgb.size() / 3 / 4);  // background
+  EXPECT_GT(count_colour(limited, 0x3a9d3a), 10000u);                      // feasible
+  EXPECT_GT(count_colour(limited, 0xe3e3e3), 10000u);                      // not feasible
+  EXPECT_LT(count_colour(limited, 0x3a9d3a), count_colour(full, 0x3a9d3a));
   std::filesystem::remove(png);
 }
 
