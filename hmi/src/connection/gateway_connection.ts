@@ -1,12 +1,15 @@
-// The Foxglove WebSocket client of cdpr-gateway: connects with the token, decodes every advertised
-// channel with its own schema, advertises the client channels the role may use, publishes operator
-// input as Protobuf and reconnects with backoff.
+// The Foxglove WebSocket client of cdpr-gateway: connects with the token, subscribes to the HMI's
+// channels (SERVER_TOPICS; the gateway's Foxglove well-known channels are for Foxglove) and decodes
+// each with its own advertised schema, advertises the client channels the role may use, publishes
+// operator input as Protobuf and reconnects with backoff.
 import { FoxgloveClient } from "@foxglove/ws-protocol";
 import type { Channel, IWebSocket, MessageData, ServerInfo, StatusMessage } from "@foxglove/ws-protocol";
 
-import { CLIENT_TOPICS, type ClientTopicKey } from "../model/messages";
+import { CLIENT_TOPICS, SERVER_TOPICS, type ClientTopicKey } from "../model/messages";
 import { backoffDelayMs, redactToken } from "./url";
 import { SchemaCache, decodeMessage, encodeMessage, type Type } from "./schema";
+
+const HMI_TOPICS: ReadonlySet<string> = new Set(Object.values(SERVER_TOPICS));
 
 export type ConnectionPhase = "idle" | "connecting" | "connected" | "waiting" | "stopped";
 
@@ -213,6 +216,7 @@ export class GatewayConnection {
   }
 
   private addChannel(client: FoxgloveClient, channel: Channel): void {
+    if (!HMI_TOPICS.has(channel.topic)) return; // not a channel the HMI shows
     let type: Type | null = null;
     if (channel.encoding === "protobuf" && channel.schemaEncoding !== "jsonschema") {
       try {
