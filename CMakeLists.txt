@@ -46,3 +46,6 @@ cdpr_add_subdirectory_if_present(hmi)
 if(BUILD_TESTING OR CDPR_BUILD_BENCHMARKS)
   add_subdirectory(tests)
 endif()
+
+# cmake --install, find_package(cdpr), cpack -G DEB (docs/install.md).
+include(CdprInstall)

@@ -1,4 +1,5 @@
 # Helpers shared by every CMakeLists of the project.
+include(GNUInstallDirs)  # CMAKE_INSTALL_INCLUDEDIR of the exported include directories
 
 # Project warning flags; errors when CDPR_WERROR is on.
 function(cdpr_target_warnings target)
@@ -23,14 +24,16 @@ function(cdpr_library name)
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${ARG_SOURCE_DIR}/*.cpp)
   if(sources)
     add_library(cdpr_${name} STATIC ${sources})
-    target_include_directories(cdpr_${name} PUBLIC ${ARG_INCLUDE_DIR})
+    target_include_directories(cdpr_${name} PUBLIC $<BUILD_INTERFACE:${ARG_INCLUDE_DIR}>
+                                                   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
     target_link_libraries(cdpr_${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
     target_compile_features(cdpr_${name} PUBLIC cxx_std_20)
     set_target_properties(cdpr_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
     cdpr_target_warnings(cdpr_${name})
   else()
     add_library(cdpr_${name} INTERFACE)
-    target_include_directories(cdpr_${name} INTERFACE ${ARG_INCLUDE_DIR})
+    target_include_directories(cdpr_${name} INTERFACE $<BUILD_INTERFACE:${ARG_INCLUDE_DIR}>
+                                                      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
     target_link_libraries(cdpr_${name} INTERFACE ${ARG_DEPS})
     target_compile_features(cdpr_${name} INTERFACE cxx_std_20)
   endif()

@@ -32,6 +32,11 @@ services:
       CYCLONEDDS_URI: file:///etc/cdpr/cyclonedds/compose.xml,file:///etc/cdpr/security/trajectory.xml
     volumes:
       - *security-volume
+  recorder:
+    environment:
+      CYCLONEDDS_URI: file:///etc/cdpr/cyclonedds/compose.xml,file:///etc/cdpr/security/recorder.xml
+    volumes:
+      - *security-volume
   gateway:
     environment:
       CYCLONEDDS_URI: file:///etc/cdpr/cyclonedds/compose.xml,file:///etc/cdpr/security/gateway.xml

@@ -1,11 +1,17 @@
-# One container per process of a cell (architecture.md, Deployment). Same binaries, same command
-# lines as deploy/run: the commands below are checked against
-#   cdpr-launch $CELL --print-plan --json --run-dir /var/lib/cdpr/run --tokens /run/secrets/gateway_tokens
-#               --domain 0 --require-reset   (cell /etc/cdpr/cell.textproto, HMI /opt/cdpr/share/cdpr/hmi)
-# by tests/deploy/compose_test.py (ctest deploy.compose_*). Change the launcher's plan and this file together.
+# One container per process of a cell. Same binaries, same command lines as deploy/run: the
+# commands below are checked against
+#   cdpr-launch $CELL --print-plan --json --container-paths --run-dir /var/lib/cdpr/run
+#               --tokens /run/secrets/gateway_tokens --domain 0 --require-reset --record --bind 0.0.0.0
+# by tests/deploy/compose_test.py (ctest deploy.compose_plan*), and the topology is run as it is
+# here, one network namespace per service, by tests/deploy/compose_netns_test.py (deploy.compose_netns).
+# Change the launcher's plan (services/launcher/src/service_plan.cpp) and this file together.
 #
 #   CELL=romp docker compose -f deploy/compose.yaml up --build      (CELL = romp | rowc, default romp)
 #   HMI: http://localhost:8765/  (operator tokens: the secret file below, "role name token" lines)
+#
+# The image (deploy/Dockerfile) holds the `cmake --install` tree in /opt/cdpr. The gateway listens
+# on every interface of its container (--bind 0.0.0.0, published port 8765), so its token file is
+# mandatory: cdpr-gateway refuses to start off loopback without tokens.
 #
 # DDS: Cyclone DDS with unicast peers named after the services (deploy/cyclonedds/compose.xml,
 # Docker's DNS resolves them), partition = the cell name, domain 0.
@@ -23,8 +29,10 @@
 #  - stop_grace_period lets each service finish its lifecycle (STOPPING -> FINISHED) on SIGTERM.
 #
 # Health: each container is healthy while its service publishes ServiceStatus READY or ACTIVE
-# (`cdpr service-status NAME`, a subcommand of the cdpr tool: see the report to the lead if it is
-# not in this tree yet).
+# (`cdpr service-status NAME`).
+#
+# Recordings: cdpr-recorder writes rotating MCAP files (4 GiB budget) into the volume
+# cdpr-recordings, mounted at /var/lib/cdpr/run/recordings.
 
 x-cdpr-service: &cdpr-service
   image: cdpr:latest
@@ -89,10 +97,24 @@ services:
       <<: *health
       test: [CMD, cdpr, service-status, trajectory, --domain, "0", --partition, "${CELL:-romp}", --timeout, "3"]
 
+  recorder:
+    <<: *cdpr-service
+    command: [cdpr-recorder, --cell, /etc/cdpr/cell.textproto, --domain, "0", --partition, "${CELL:-romp}",
+              --log-level, info, --out, /var/lib/cdpr/run/recordings, --max-file-mb, "256", --max-file-s, "600",
+              --max-total-mb, "4096"]
+    volumes:
+      - ./cells/${CELL:-romp}.textproto:/etc/cdpr/cell.textproto:ro
+      - ./cyclonedds/compose.xml:/etc/cdpr/cyclonedds/compose.xml:ro
+      - cdpr-run:/var/lib/cdpr/run
+      - cdpr-recordings:/var/lib/cdpr/run/recordings
+    healthcheck:
+      <<: *health
+      test: [CMD, cdpr, service-status, recorder, --domain, "0", --partition, "${CELL:-romp}", --timeout, "3"]
+
   gateway:
     <<: *cdpr-service
     command: [cdpr-gateway, --cell, /etc/cdpr/cell.textproto, --domain, "0", --partition, "${CELL:-romp}",
-              --log-level, info, --port, "8765", --hmi-dir, /opt/cdpr/share/cdpr/hmi,
+              --log-level, info, --bind, 0.0.0.0, --port, "8765", --hmi-dir, /opt/cdpr/share/cdpr/hmi,
               --calibration-out, /var/lib/cdpr/run/calibration.textproto,
               --tokens, /run/secrets/gateway_tokens]
     ports:
@@ -110,3 +132,4 @@ secrets:
 
 volumes:
   cdpr-run:
+  cdpr-recordings:

@@ -11,6 +11,7 @@ packages=(
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   cyclonedds-dev cyclonedds-tools
   libboost-dev
+  libsystemd-dev dpkg-dev
   libpng-dev
   openssl iproute2 procps
   clang libclang-rt-14-dev
@@ -18,10 +19,11 @@ packages=(
 if [[ "${CDPR_WITH_BROWSER:-1}" == "1" ]]; then
   packages+=(chromium)
 fi
-# docker-compose (v1, Python): only `docker-compose config` for tests/deploy (no Docker daemon
-# needed; its recommended docker.io is not installed). The image (deploy/Dockerfile) skips it.
+# The deploy tests (tests/deploy): docker-compose (v1, Python) only for `docker-compose config`
+# (no Docker daemon needed; its recommended docker.io is not installed) and systemd for
+# `systemd-analyze verify` of the units. The image (deploy/Dockerfile) skips both.
 if [[ "${CDPR_WITH_COMPOSE:-1}" == "1" ]]; then
-  packages+=(docker-compose)
+  packages+=(docker-compose systemd)
 fi
 
 missing=()

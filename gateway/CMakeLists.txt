@@ -14,7 +14,6 @@ if(TARGET cdpr::runtime_service AND TARGET cdpr::core_trajectory)
 else()
   cdpr_executable(cdpr-gateway SOURCES app/main.cpp DEPS cdpr::gateway)
 endif()
-install(TARGETS cdpr-gateway RUNTIME DESTINATION bin)
 
 if(BUILD_TESTING)
   add_subdirectory(tests)

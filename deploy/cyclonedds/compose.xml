@@ -24,6 +24,7 @@
         <Peer address="trajectory"/>
         <Peer address="estimation"/>
         <Peer address="safety"/>
+        <Peer address="recorder"/>
         <Peer address="gateway"/>
       </Peers>
       <SPDPInterval>1s</SPDPInterval>

@@ -71,11 +71,12 @@ int run_gateway_app(int argc, char** argv, const GatewayAppHooks& hooks) {
     if (const char* environment = std::getenv(tokens_environment_variable)) {
       tokens.merge(TokenStore::parse(environment, std::string("$") + tokens_environment_variable));
     }
+    validate(options);
+    require_tokens_off_loopback(options, !tokens.empty());
     if (tokens.empty() && !options.allow_anonymous_viewers) {
       spdlog::warn("no tokens and anonymous viewers refused: every WebSocket client will be refused");
     }
 
-    validate(options);
     auto bridge = hooks.make_bridge(options);
     GatewayServer server(options, std::move(tokens), *bridge);
     std::signal(SIGINT, request_stop);

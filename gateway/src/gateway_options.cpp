@@ -1,5 +1,9 @@
 #include "cdpr/gateway/gateway_options.hpp"
 
+#include <arpa/inet.h>
+
+#include <array>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -46,6 +50,29 @@ void validate(const GatewayOptions& options) {
   if (limits.max_clients < 1) {
     throw std::invalid_argument("gateway options: max_clients = 0, expected >= 1");
   }
+}
+
+bool is_loopback_address(const std::string& address) {
+  if (address == "localhost") return true;
+  std::array<unsigned char, 16> bytes{};
+  if (inet_pton(AF_INET, address.c_str(), bytes.data()) == 1) return bytes[0] == 127;
+  if (inet_pton(AF_INET6, address.c_str(), bytes.data()) == 1) {
+    constexpr std::array<unsigned char, 16> loopback{0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1};
+    constexpr std::array<unsigned char, 12> mapped{0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0xff, 0xff};
+    if (bytes == loopback) return true;
+    return std::memcmp(bytes.data(), mapped.data(), mapped.size()) == 0 && bytes[12] == 127;
+  }
+  return false;
+}
+
+void require_tokens_off_loopback(const GatewayOptions& options, bool have_tokens) {
+  if (have_tokens || is_loopback_address(options.bind_address)) return;
+  throw std::invalid_argument("gateway options: --bind " + options.bind_address +
+                              " is not a loopback address, so a token is mandatory: give --tokens FILE (lines "
+                              "'role name token') or $CDPR_GATEWAY_TOKENS, or bind 127.0.0.1"
+                              + std::string(options.allow_anonymous_viewers ? " (--allow-anonymous-viewers does not "
+                                                                              "replace the tokens off loopback)"
+                                                                            : ""));
 }
 
 } // namespace cdpr::gateway

@@ -12,9 +12,13 @@ if(TARGET cdpr_dds_types)
   target_compile_definitions(cdpr_runtime_dds PUBLIC
     CDPR_CYCLONEDDS_SOURCE_DIR="${PROJECT_SOURCE_DIR}/deploy/cyclonedds"
     CDPR_VERSION="${PROJECT_VERSION}")
+  # libsystemd: sd_notify READY / WATCHDOG under systemd units (docs/install.md); a no-op elsewhere.
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
   cdpr_library(runtime_service SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/src/service
                INCLUDE_DIR ${runtime_include}
-               DEPS cdpr::runtime_dds cdpr::runtime_config spdlog::spdlog CLI11::CLI11)
+               DEPS cdpr::runtime_dds cdpr::runtime_config spdlog::spdlog CLI11::CLI11
+               PRIVATE_DEPS PkgConfig::SYSTEMD)
   # Client side of the guided manual calibration (cdpr tool, gateway).
   cdpr_library(runtime_calibration SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration
                INCLUDE_DIR ${runtime_include}

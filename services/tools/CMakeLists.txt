@@ -2,7 +2,7 @@
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 cdpr_executable(cdpr SOURCES main.cpp command_registry.cpp cli_support.cpp manual_calibration_live.cpp ${command_sources}
   DEPS cdpr::core cdpr::runtime_config CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_compile_definitions(cdpr PRIVATE CDPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(cdpr PRIVATE CDPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CDPR_TOOL_VERSION="${PROJECT_VERSION}")
 target_include_directories(cdpr PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 if(TARGET cdpr::runtime_service)
   target_link_libraries(cdpr PRIVATE cdpr::runtime_service cdpr::runtime_calibration)

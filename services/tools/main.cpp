@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -12,7 +13,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"cdpr: offline tools for cable-driven parallel robot cells"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "cdpr 0.1.0");
+  app.set_version_flag("--version", std::string("cdpr ") + CDPR_TOOL_VERSION);
   for (const auto& command : cdpr::tools::registered_commands()) {
     CLI::App* sub = app.add_subcommand(command.name, command.description);
     command.setup(*sub);

@@ -11,11 +11,11 @@ executable followed by the planned arguments, with the container paths:
     tokens      /run/secrets/gateway_tokens       HMI      /opt/cdpr/share/cdpr/hmi
     domain 0, partition = the cell name, safety with --require-reset (see compose.yaml)
 
-The launcher cannot print a cell path that does not exist on this machine: until it has an option
-for that (--container-paths, see the report), the host path of the cell file in the plan is replaced
-by /etc/cdpr/cell.textproto, and only that. Also checked: the Cyclone XML (unicast peers = the
-compose service names), the cell and XML mounts, CYCLONEDDS_URI, the gateway port and token secret,
-health checks, restart policies (sim never restarted automatically) and the DDS Security overlay
+The plan is printed with --container-paths; a launcher without that option gets its host cell
+path replaced by /etc/cdpr/cell.textproto, and only that. Also checked: the Cyclone XML (unicast
+peers = the compose service names), the cell and XML mounts, CYCLONEDDS_URI, the gateway port,
+address and token secret (off loopback the token is mandatory), the recorder's volume, health
+checks, restart policies (sim never restarted automatically) and the DDS Security overlay
 deploy/compose.security.yaml (each service its own identity of deploy/security/writers.txt).
 
 Usage: compose_test.py --launcher PATH --source DIR [--cells romp,rowc] [--renderer auto|pyyaml]
@@ -102,7 +102,7 @@ def launcher_supports(launcher, option):
 
 def plan(launcher, source, cell, container_paths):
     arguments = [launcher, cell, "--print-plan", "--json", "--run-dir", RUN_DIR, "--tokens", TOKENS,
-                 "--domain", "0", "--require-reset"]
+                 "--domain", "0", "--require-reset", "--record", "--bind", "0.0.0.0"]
     if container_paths:
         arguments.append("--container-paths")
     env = {k: v for k, v in os.environ.items() if k not in ("CDPR_DOMAIN", "CYCLONEDDS_URI")}
@@ -164,6 +164,17 @@ def check_cell(compose, planned, cell, source):
             published = [str(p) if not isinstance(p, dict) else f"{p.get('published')}:{p.get('target')}"
                          for p in service.get("ports", [])]
             check(any(p.split(":")[-1].split("/")[0] == port for p in published), f"[{cell}] {name}: port {port} not published ({published})")
+    gateway = next((s for s in planned if s["name"] == "gateway"), None)
+    if gateway:
+        args = gateway["arguments"]
+        bind = args[args.index("--bind") + 1] if "--bind" in args else "127.0.0.1"
+        check(bind == "0.0.0.0", f"[{cell}] gateway binds {bind}: the published port reaches nothing in its container")
+        check("--tokens" in args, f"[{cell}] gateway off loopback without --tokens")
+    recorder = services.get("recorder")
+    if check(recorder is not None, f"[{cell}] no recorder service"):
+        volumes = [v if isinstance(v, str) else f"{v.get('source')}:{v.get('target')}" for v in recorder.get("volumes", [])]
+        check(any(v.split(":")[0] == "cdpr-recordings" or v.split(":")[0].endswith("_cdpr-recordings") for v in volumes),
+              f"[{cell}] recorder: no cdpr-recordings volume ({volumes})")
     sim = services.get("sim", {})
     check(sim.get("restart") == "no", f"[{cell}] sim must not be restarted automatically (restart: {sim.get('restart')!r})")
     safety = next((s for s in planned if s["name"] == "safety"), None)

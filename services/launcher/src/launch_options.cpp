@@ -45,6 +45,8 @@ void add_launch_options(CLI::App& app, LaunchOptions& options) {
   app.add_option("--report", options.report, "report JSON (default: <run dir>/report.json)");
   app.add_flag("--headless", options.headless, "no gateway and HMI");
   app.add_option("--port", options.port, "gateway HTTP + WebSocket port")->capture_default_str();
+  app.add_option("--bind", options.bind_address,
+                 "gateway: IP address to listen on (default the gateway's, 127.0.0.1; any other needs tokens)");
   app.add_option("--teleop-lease-timeout-ms", options.teleop_lease_timeout_ms,
                  "gateway: stale teleop input releases the lease after [ms] (50-5000; default the gateway's, 250)")
       ->check(CLI::Range(50U, 5000U));
@@ -88,6 +90,12 @@ void add_launch_options(CLI::App& app, LaunchOptions& options) {
   app.add_flag("--json", options.json_plan, "with --print-plan: as JSON");
   app.add_flag("--container-paths", options.container_paths,
                "with --print-plan: the paths inside the containers of deploy/compose.yaml");
+  app.add_flag("--system-paths", options.system_paths,
+               "with --print-plan: the paths of a cell PC (/etc/cdpr, /var/lib/cdpr, <prefix>/share/cdpr)");
+  app.add_option("--systemd", options.systemd_dir,
+                 "with --print-plan: write one systemd unit per service and cdpr.target into this directory");
+  app.add_option("--prefix", options.install_prefix,
+                 "with --systemd: install prefix of the executables (default: the prefix of this cdpr-launch)");
 }
 
 void validate(const LaunchOptions& options) {
@@ -109,6 +117,18 @@ void validate(const LaunchOptions& options) {
   }
   if (options.known_mass && !(*options.known_mass > 0.0 && std::isfinite(*options.known_mass))) {
     throw std::invalid_argument("--known-mass " + std::to_string(*options.known_mass) + ": expected a mass > 0 kg");
+  }
+  if (options.container_paths && options.system_paths) {
+    throw std::invalid_argument("--container-paths and --system-paths: choose one");
+  }
+  if (!options.systemd_dir.empty() && !options.print_plan) {
+    throw std::invalid_argument("--systemd " + options.systemd_dir.string() + ": needs --print-plan");
+  }
+  if (!options.systemd_dir.empty() && options.container_paths) {
+    throw std::invalid_argument("--systemd: the units use the cell PC's paths, not --container-paths");
+  }
+  if (!options.install_prefix.empty() && !options.install_prefix.is_absolute()) {
+    throw std::invalid_argument("--prefix " + options.install_prefix.string() + ": expected an absolute path");
   }
   const std::array<std::string_view, 7> levels{"trace", "debug", "info", "warn", "error", "critical", "off"};
   if (std::find(levels.begin(), levels.end(), options.log_level) == levels.end()) {

@@ -20,6 +20,7 @@
 
 #include "cdpr/launcher/run_recorder.hpp"
 #include "cdpr/launcher/service_plan.hpp"
+#include "cdpr/launcher/systemd_units.hpp"
 #include "cdpr/runtime/config/cell_loader.hpp"
 #include "cdpr/runtime/dds/domain_config.hpp"
 #include "cdpr/runtime/launch/process_group.hpp"
@@ -53,13 +54,17 @@ fs::path self_directory() {
   return error ? fs::current_path() : exe.parent_path();
 }
 
-// romp / rowc -> deploy/cells/<name>.textproto (source tree or installed share/cdpr/cells).
+// The installation prefix of this cdpr-launch (<prefix>/bin/cdpr-launch).
+fs::path install_prefix() { return fs::weakly_canonical(self_directory() / ".."); }
+
+// romp / rowc -> <prefix>/share/cdpr/cells/<name>.textproto when installed, else the source
+// tree's deploy/cells/<name>.textproto (build tree).
 fs::path resolve_cell_file(const std::string& cell) {
   if (fs::exists(cell)) return fs::absolute(cell);
   const bool plain_name = !cell.empty() && cell.find('/') == std::string::npos && cell.find('.') == std::string::npos;
   if (plain_name) {
-    const std::array<fs::path, 2> candidates{fs::path(CDPR_SOURCE_DIR) / "deploy" / "cells" / (cell + ".textproto"),
-                                             self_directory() / ".." / "share" / "cdpr" / "cells" / (cell + ".textproto")};
+    const std::array<fs::path, 2> candidates{install_prefix() / "share" / "cdpr" / "cells" / (cell + ".textproto"),
+                                             fs::path(CDPR_SOURCE_DIR) / "deploy" / "cells" / (cell + ".textproto")};
     for (const fs::path& candidate : candidates) {
       if (fs::exists(candidate)) return fs::weakly_canonical(candidate);
     }
@@ -84,7 +89,7 @@ fs::path find_executable(const LaunchOptions& options, const ServiceLaunch& serv
 fs::path find_hmi_dir(const LaunchOptions& options) {
   if (const char* env = std::getenv("CDPR_HMI_DIR"); env != nullptr && *env != '\0') return env;
   const fs::path bin = options.bin_dir.empty() ? self_directory() / ".." / ".." : options.bin_dir;
-  const std::array<fs::path, 2> candidates{bin / "hmi" / "dist", self_directory() / ".." / "share" / "cdpr" / "hmi"};
+  const std::array<fs::path, 2> candidates{install_prefix() / "share" / "cdpr" / "hmi", bin / "hmi" / "dist"};
   for (const fs::path& candidate : candidates) {
     if (fs::exists(candidate / "index.html")) return fs::weakly_canonical(candidate);
   }
@@ -164,6 +169,27 @@ bool is_motion_done(int state) {
   return state == cdpr_MOTION_STATE_IDLE || state == cdpr_MOTION_STATE_LOADED;
 }
 
+// --print-plan --systemd DIR: the plan as systemd units (systemd_units.hpp), partition from the
+// units' environment.
+int write_systemd_units(const LaunchOptions& options, const PlanPaths& paths, const fs::path& prefix,
+                        std::uint32_t domain_id, const std::string& cell_name) {
+  const auto plan = service_plan(options, paths, domain_id, kSystemdPartition);
+  const auto units = systemd_units(plan, {.prefix = prefix, .default_partition = cell_name});
+  std::error_code error;
+  fs::create_directories(options.systemd_dir, error);
+  for (const UnitFile& unit : units) {
+    const fs::path file = options.systemd_dir / unit.name;
+    std::ofstream out(file);
+    out << unit.text;
+    if (!out) {
+      std::fprintf(stderr, "deploy/run: --systemd: cannot write %s\n", file.c_str());
+      return kExitConfiguration;
+    }
+    std::cout << file.string() << "\n";
+  }
+  return kExitCompleted;
+}
+
 }  // namespace
 
 int run_cell(const LaunchOptions& options) {
@@ -191,7 +217,14 @@ int run_cell(const LaunchOptions& options) {
   PlanPaths paths{cell_file, run_dir, options.tokens_file, {}};
   if (!options.headless) paths.hmi_dir = find_hmi_dir(options);
   if (options.print_plan) {
+    const fs::path prefix = options.install_prefix.empty() ? install_prefix() : options.install_prefix;
     if (options.container_paths) paths = container_plan_paths();
+    if (options.system_paths || !options.systemd_dir.empty()) {
+      paths = system_plan_paths(prefix);
+      // The gateway serves the HMI only where it is installed (beside this cdpr-launch).
+      if (options.headless || !fs::exists(install_prefix() / "share" / "cdpr" / "hmi" / "index.html")) paths.hmi_dir.clear();
+    }
+    if (!options.systemd_dir.empty()) return write_systemd_units(options, paths, prefix, domain_id, cell.name);
     const auto plan = service_plan(options, paths, domain_id, partition);
     if (options.json_plan) {
       std::cout << plan_json(plan) << "\n";

@@ -36,6 +36,10 @@ PlanPaths container_plan_paths() {
   return {"/etc/cdpr/cell.textproto", "/var/lib/cdpr/run", "/run/secrets/gateway_tokens", "/opt/cdpr/share/cdpr/hmi"};
 }
 
+PlanPaths system_plan_paths(const std::filesystem::path& prefix) {
+  return {"/etc/cdpr/cell.textproto", "/var/lib/cdpr/run", "/etc/cdpr/gateway.tokens", prefix / "share" / "cdpr" / "hmi"};
+}
+
 std::vector<ServiceLaunch> service_plan(const LaunchOptions& options, const PlanPaths& paths,
                                         std::uint32_t domain_id, const std::string& partition) {
   // Realtime pacing with --rt-priority: the loop services under SCHED_FIFO, the drives' clock (the
@@ -118,6 +122,7 @@ std::vector<ServiceLaunch> service_plan(const LaunchOptions& options, const Plan
 
   if (!options.headless) {
     ServiceLaunch gateway{"gateway", "cdpr-gateway", common("gateway")};
+    if (!options.bind_address.empty()) gateway.arguments.insert(gateway.arguments.end(), {"--bind", options.bind_address});
     gateway.arguments.insert(gateway.arguments.end(), {"--port", std::to_string(options.port)});
     if (options.teleop_lease_timeout_ms) {
       gateway.arguments.insert(gateway.arguments.end(),

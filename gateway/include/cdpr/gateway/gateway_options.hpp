@@ -41,4 +41,12 @@ struct GatewayOptions {
 // Throws std::invalid_argument naming the option, its value and the allowed range.
 void validate(const GatewayOptions& options);
 
+// True for an IPv4 address in 127.0.0.0/8, the IPv6 ::1 (also as ::ffff:127.x.y.z) and "localhost".
+[[nodiscard]] bool is_loopback_address(const std::string& address);
+
+// Reachable from other machines means authenticated: when bind_address is not a loopback address
+// the gateway needs tokens (`have_tokens`: a token file or $CDPR_GATEWAY_TOKENS with at least one
+// token), whatever allow_anonymous_viewers says. Throws std::invalid_argument naming the address.
+void require_tokens_off_loopback(const GatewayOptions& options, bool have_tokens);
+
 } // namespace cdpr::gateway

@@ -2,12 +2,14 @@
 
 #include <sched.h>
 #include <sys/mman.h>
+#include <systemd/sd-daemon.h>
 #include <unistd.h>
 
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 #include <utility>
@@ -71,6 +73,12 @@ const ServiceHostSettings& apply_scheduling(const ServiceHostSettings& settings)
   return settings;
 }
 
+// sd_notify, when the process runs under a service manager that listens (NOTIFY_SOCKET).
+void notify(const std::string& name, const std::string& text) {
+  const int result = sd_notify(0, text.c_str());
+  if (result < 0) spdlog::warn("{}: sd_notify failed: {}", name, std::strerror(-result));
+}
+
 }  // namespace
 
 ServiceHost::ServiceHost(ServiceHostSettings settings)
@@ -84,6 +92,14 @@ ServiceHost::ServiceHost(ServiceHostSettings settings)
       status_writer_(publisher_, dds::qos_for(dds::TopicKind::service_status, settings_.rate_hz)) {
   spdlog::info("{} {} starting: pid {}, DDS domain {}, partition \"{}\", {} Hz", settings_.name, settings_.version,
                ::getpid(), participant_.domain_id(), partition_, settings_.rate_hz);
+  const char* socket = std::getenv("NOTIFY_SOCKET");
+  notify_ = socket != nullptr && *socket != '\0';
+  std::uint64_t watchdog_usec = 0;
+  if (notify_ && sd_watchdog_enabled(0, &watchdog_usec) > 0) watchdog_usec_ = watchdog_usec;
+  if (watchdog_usec_ > 0) {
+    spdlog::info("{}: systemd watchdog every {} ms, fed by the service's cycle", settings_.name, watchdog_usec_ / 1000);
+  }
+  watchdog_last_ping_ns_ = monotonic_now_ns();
   status_thread_ = std::thread([this] { status_loop(); });
   if (settings_.handle_signals) {
     signals_ = std::make_unique<SignalHandler>([this](int signal_number) {
@@ -117,6 +133,7 @@ void ServiceHost::set_state(LifecycleState next, std::string message) {
     if (next == LifecycleState::fault) was_fault_.store(true);
     if (!message.empty() || next != LifecycleState::stopping) message_ = std::move(message);
     publish_now_ = true;
+    notify_state(next);
     if (next == LifecycleState::fault) {
       spdlog::error("{}: {} -> {}: {}", settings_.name, to_string(current), to_string(next), message_);
     } else {
@@ -171,14 +188,55 @@ void ServiceHost::publish_status() {
   }
 }
 
+// Called with mutex_ held.
+void ServiceHost::notify_state(LifecycleState state) {
+  if (!notify_) return;
+  std::string text = "STATUS=" + std::string(to_string(state));
+  if (!message_.empty()) text += ": " + message_;
+  if (!ready_notified_ && (state == LifecycleState::ready || state == LifecycleState::active)) {
+    text = "READY=1\n" + text;
+    ready_notified_ = true;
+  }
+  if (state == LifecycleState::stopping) text = "STOPPING=1\n" + text;
+  notify(settings_.name, text);
+}
+
+// Status thread: a ping at most every quarter of the watchdog period. ACTIVE: only when the cycle
+// reported progress since the previous ping (a hung cycle lets systemd's watchdog fire).
+void ServiceHost::feed_watchdog() {
+  if (watchdog_usec_ == 0) return;
+  const std::int64_t now = monotonic_now_ns();
+  const auto quarter_ns = static_cast<std::int64_t>(watchdog_usec_) * 1000 / 4;
+  if (now - watchdog_last_ping_ns_ < quarter_ns) return;
+  const std::uint64_t marks = cycle_marks_.load(std::memory_order_relaxed);
+  const bool cycled = marks != watchdog_marks_seen_;
+  const LifecycleState state = state_.load();
+  if (state == LifecycleState::active && !cycled) return;
+  watchdog_marks_seen_ = marks;
+  watchdog_last_ping_ns_ = now;
+  notify(settings_.name, "WATCHDOG=1");
+}
+
 void ServiceHost::status_loop() {
+  // ServiceStatus every status_period (and at once on a change); with a watchdog the thread also
+  // wakes at an eighth of the watchdog period (a ping is due every quarter).
+  std::chrono::nanoseconds wake_period = settings_.status_period;
+  if (watchdog_usec_ > 0) {
+    wake_period = std::min(wake_period, std::chrono::nanoseconds(static_cast<std::int64_t>(watchdog_usec_) * 125));
+  }
+  std::int64_t next_publish_ns = 0;
   std::unique_lock lock(mutex_);
   while (!stop_thread_) {
+    const bool publish_now = publish_now_ || monotonic_now_ns() >= next_publish_ns;
     publish_now_ = false;
     lock.unlock();
-    publish_status();
+    if (publish_now) {
+      publish_status();
+      next_publish_ns = monotonic_now_ns() + settings_.status_period.count();
+    }
+    feed_watchdog();
     lock.lock();
-    wake_.wait_for(lock, settings_.status_period, [this] { return stop_thread_ || publish_now_; });
+    wake_.wait_for(lock, wake_period, [this] { return stop_thread_ || publish_now_; });
   }
 }
 

@@ -9,7 +9,8 @@
 //              [--tda barycenter|sotda] [--nu NU] [--known-mass KG]
 //              [--estimator-model points|pulleys] [--estimator-source sensors|torques|raw-torques]
 //              [--require-reset] [--restart-services] [--record] [--record-max-total-mb N]
-//              [--record-max-file-mb N] [--run-dir DIR] [--domain N] [--log-level LEVEL] [--print-plan]
+//              [--record-max-file-mb N] [--run-dir DIR] [--domain N] [--log-level LEVEL] [--bind ADDRESS]
+//              [--print-plan [--json] [--container-paths | --system-paths] [--systemd DIR [--prefix DIR]]]
 //
 // CELL is a reference cell name (romp, rowc: deploy/cells/<name>.textproto) or a cell file.
 
@@ -40,6 +41,7 @@ struct LaunchOptions {
   std::filesystem::path report;              // report JSON; empty = <run dir>/report.json
   bool headless{false};                      // no gateway / HMI
   std::uint16_t port{8765};                  // gateway HTTP + WebSocket port
+  std::string bind_address;                  // cdpr-gateway --bind (empty: the gateway's default, loopback)
   std::optional<unsigned> teleop_lease_timeout_ms;  // cdpr-gateway --teleop-lease-timeout-ms (default 250)
   std::filesystem::path tokens_file;         // gateway tokens; empty = generated in the run dir
   std::optional<std::string> architecture;   // control overrides (cdpr-control flags)
@@ -69,6 +71,9 @@ struct LaunchOptions {
   bool print_plan{false};                    // print the process list and exit
   bool json_plan{false};                     // ... as JSON
   bool container_paths{false};               // ... with the container paths of deploy/compose.yaml
+  bool system_paths{false};                  // ... with the paths of a cell PC (systemd units)
+  std::filesystem::path systemd_dir;         // ... written as systemd units into this directory
+  std::filesystem::path install_prefix;      // prefix of the units' executables (default: cdpr-launch's)
 };
 
 // Registers the options on `app` (CELL as the first positional argument).

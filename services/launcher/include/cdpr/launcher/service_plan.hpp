@@ -1,8 +1,9 @@
 #pragma once
 // The processes of one cell and their command lines: the single source of truth of `deploy/run`
-// (native processes) and `deploy/compose.yaml` (one container per process). Both are produced
-// from service_plan(); the compose file is checked against `cdpr-launch --print-plan --json`
-// with the container paths (tests/deploy).
+// (native processes), `deploy/compose.yaml` (one container per process) and the systemd units of
+// a cell PC (systemd_units.hpp, generated at install time). All are produced from service_plan();
+// the compose file and the installed units are checked against `cdpr-launch --print-plan --json`
+// with the container / system paths (tests/deploy).
 //
 // Start order (each waits for the previous to be READY in deploy/run; compose uses depends_on):
 //   sim, safety, estimation, control, trajectory, recorder (with --record), gateway (not when
@@ -30,6 +31,11 @@ struct PlanPaths {
 // /etc/cdpr/cell.textproto, the run volume /var/lib/cdpr/run, the token secret
 // /run/secrets/gateway_tokens and the HMI installed in /opt/cdpr/share/cdpr/hmi.
 [[nodiscard]] PlanPaths container_plan_paths();
+
+// The paths of a cell PC (systemd units, the Debian package): the cell file
+// /etc/cdpr/cell.textproto, the run directory /var/lib/cdpr/run, the tokens
+// /etc/cdpr/gateway.tokens and the HMI installed in <prefix>/share/cdpr/hmi.
+[[nodiscard]] PlanPaths system_plan_paths(const std::filesystem::path& prefix);
 
 struct ServiceLaunch {
   std::string name;                    // service name = ServiceStatus name ("sim")

@@ -17,6 +17,16 @@
 //
 // Thread-safety: set_state, request_stop, statistics().record and the getters may be called from
 // any thread.
+//
+// Under systemd (Type=notify units, see docs/install.md) the host also speaks the service manager's
+// notify protocol (sd_notify), only when NOTIFY_SOCKET is set:
+//   - READY=1 when the service first becomes READY (or ACTIVE), STATUS=<state> on every change,
+//     STOPPING=1 when it stops;
+//   - with WATCHDOG_USEC set (WatchdogSec=), WATCHDOG=1 from the status thread at a quarter of the
+//     watchdog period, fed by the service's cycle: while ACTIVE, a ping is sent only if a cycle
+//     was reported (set_last_cycle) since the previous ping, so a service whose cycle hangs is
+//     killed and restarted by systemd. Before ACTIVE (CONFIGURING, READY: waiting for its inputs)
+//     the host's own liveness feeds the watchdog.
 
 #include <atomic>
 #include <chrono>
@@ -98,7 +108,14 @@ class ServiceHost {
 
   [[nodiscard]] CycleStatistics& statistics() noexcept { return statistics_; }
   // Last drive cycle processed, reported in ServiceStatus.last_cycle.
-  void set_last_cycle(std::uint64_t cycle) noexcept { last_cycle_.store(cycle, std::memory_order_relaxed); }
+  // Also the cycle's heartbeat of the systemd watchdog (allocation-free, lock-free).
+  void set_last_cycle(std::uint64_t cycle) noexcept {
+    last_cycle_.store(cycle, std::memory_order_relaxed);
+    cycle_marks_.fetch_add(1, std::memory_order_relaxed);
+  }
+
+  // [us] systemd watchdog period of this process (WATCHDOG_USEC); 0 when there is none.
+  [[nodiscard]] std::uint64_t watchdog_usec() const noexcept { return watchdog_usec_; }
 
   // Ends the service: STOPPING (unless FAULT) then FINISHED, published and delivered (bounded
   // wait), then stops the status thread. Returns the process exit code: 0, or 1 after a FAULT.
@@ -108,6 +125,8 @@ class ServiceHost {
  private:
   void publish_status();
   void status_loop();
+  void notify_state(LifecycleState state);  // sd_notify READY / STATUS / STOPPING
+  void feed_watchdog();                     // sd_notify WATCHDOG=1 when the cycle went on
 
   ServiceHostSettings settings_;
   std::string partition_;
@@ -116,6 +135,12 @@ class ServiceHost {
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> was_fault_{false};
   std::atomic<std::uint64_t> last_cycle_{0};
+  std::atomic<std::uint64_t> cycle_marks_{0};  // set_last_cycle calls (the watchdog's heartbeat)
+  bool notify_{false};                         // NOTIFY_SOCKET is set
+  bool ready_notified_{false};                 // READY=1 sent (guarded by mutex_)
+  std::uint64_t watchdog_usec_{0};             // [us] WATCHDOG_USEC for this process, 0: none
+  std::uint64_t watchdog_marks_seen_{0};       // cycle_marks_ at the previous ping (status thread)
+  std::int64_t watchdog_last_ping_ns_{0};      // [ns] monotonic time of the previous ping
   CycleStatistics statistics_;
 
   dds::Participant participant_;  // first: deleted last
