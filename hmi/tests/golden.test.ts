@@ -99,6 +99,7 @@ describe("golden messages", () => {
     expect(s.motion!.running_line).toBe(12);
     expect(s.motion!.program_name).toBe("pick_and_place");
     expect(s.motion!.error).toBeNull();
+    expect(s.motion!.work_offset).toEqual({ code: "G56", work_piece: "stand 2", origin: { x: 0.3, y: 1.4, z: 0.5 }, rotation: 0 });
     expect(s.control!.joint_error).toHaveLength(8);
     expect(s.control!.tda_feasible).toBe(true);
     expect(s.pose_setpoint!.position).toEqual({ x: 0.5, y: 0, z: 1 });

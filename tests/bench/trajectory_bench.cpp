@@ -1,6 +1,7 @@
 // Benchmarks of the trajectory area:
 //  - parse + plan + workspace check (tension feasibility at 500 Hz) of a 10 000-line program of
 //    short segments on ROMP (target <= 1 s);
+//  - interpretation alone of 100 000 lines, literal and as a loop with parameters;
 //  - s-curve sampling (target <= 50 ns per sample);
 //  - sampling a planned trajectory with the cursor (the service's per-cycle call).
 #include <benchmark/benchmark.h>
@@ -10,6 +11,7 @@
 #include <string>
 
 #include "cdpr/test/test_cells.hpp"
+#include "cdpr/trajectory/gcode_interpreter.hpp"
 #include "cdpr/trajectory/program_loader.hpp"
 #include "cdpr/trajectory/s_curve.hpp"
 
@@ -76,6 +78,38 @@ std::string ten_thousand_chords() {
 
 void BM_ParsePlanCheck10kChords(benchmark::State& state) { parse_plan_check(state, ten_thousand_chords()); }
 BENCHMARK(BM_ParsePlanCheck10kChords)->Unit(benchmark::kMillisecond);
+
+// Interpretation alone (no plan, no check): 100 000 literal lines, and the same moves as a loop of
+// parameters and expressions (o-word while, 100 000 passes of five lines each).
+void interpret(benchmark::State& state, const std::string& text) {
+  const cdpr::CellModel& cell = cdpr::test::cell("romp");
+  std::size_t steps = 0;
+  for (auto _ : state) {
+    cdpr::GcodeProgram program;
+    const auto errors = cdpr::interpret_gcode(text, "bench.ngc", cell, cell.home, 0.0, cdpr::GcodeOptions{}, program);
+    if (!errors.empty()) {
+      state.SkipWithError(errors.front().to_string().c_str());
+      return;
+    }
+    steps = program.steps.size();
+    benchmark::DoNotOptimize(steps);
+  }
+  state.counters["steps"] = static_cast<double>(steps);
+}
+
+void BM_Interpret100kLines(benchmark::State& state) {
+  std::string text = "G21 G90 G64 P0.5 F6000\n";
+  for (int i = 0; i < 100000; ++i) text += (i % 2 == 0) ? "G1 X1 Y-120\n" : "G1 X0 Y-120\n";
+  interpret(state, text);
+}
+BENCHMARK(BM_Interpret100kLines)->Unit(benchmark::kMillisecond);
+
+void BM_Interpret100kLoopPasses(benchmark::State& state) {
+  interpret(state,
+            "G21 G90 G64 P0.5 F6000\n#<i> = 0\no1 while [#<i> LT 100000]\n"
+            "G1 X[#<i> MOD 2] Y-120\n#<i> = [#<i> + 1]\no1 endwhile\n");
+}
+BENCHMARK(BM_Interpret100kLoopPasses)->Unit(benchmark::kMillisecond);
 
 void BM_SCurveSample(benchmark::State& state) {
   cdpr::SCurveInput in;

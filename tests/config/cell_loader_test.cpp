@@ -796,5 +796,64 @@ TEST(CellLoaderRejects, EveryProblemIsReportedAtOnce) {
   }
 }
 
+
+// ---------------------------------------------------------------------------------------------
+// Work offsets (G-code G55 .. per work piece)
+// ---------------------------------------------------------------------------------------------
+
+TEST(CellLoader, WorkOffsetsOnePerPaneAndPerStand) {
+  const CellModel rowc = load_cell(cell_file("rowc"));
+  ASSERT_EQ(rowc.work_offsets.size(), 3u);
+  EXPECT_EQ(rowc.work_offsets[0].system, 2);  // G55
+  EXPECT_EQ(rowc.work_offsets[0].work_piece, "pane 1");
+  EXPECT_EQ(rowc.work_offsets[2].system, 4);  // G57
+  EXPECT_NEAR(rowc.work_offsets[1].origin.x(), 1.3, 1e-12);
+  EXPECT_NEAR(rowc.work_offsets[1].origin.z(), 0.7, 1e-12);
+  const CellModel romp = load_cell(cell_file("romp"));
+  ASSERT_EQ(romp.work_offsets.size(), 2u);
+  EXPECT_EQ(romp.work_offsets[1].work_piece, "stand 2");
+  EXPECT_EQ(romp.work_offsets[1].system, 3);  // G56
+  EXPECT_NEAR(romp.work_offsets[1].origin.y(), 1.4, 1e-12);
+  EXPECT_DOUBLE_EQ(romp.work_offsets[1].rotation, 0.0);
+  // The rotation is read in degrees.
+  const std::string rotated = edit(romp_text(), "work_piece: \"stand 2\" origin_m { x: 0.3 y: 1.4 z: 0.5 } rotation_deg: 0",
+                                   "work_piece: \"stand 2\" origin_m { x: 0.3 y: 1.4 z: 0.5 } rotation_deg: 30");
+  EXPECT_NEAR(parse_cell_text(rotated, "romp.textproto").work_offsets[1].rotation, 30.0 * kDeg, 1e-12);
+}
+
+TEST(CellLoaderRejects, WorkOffsetUnknownSystem) {
+  expect_rowc_rejected(edit(rowc_text(), "system: \"G57\"", "system: \"G60\""),
+                       {"rowc.textproto: work_offsets[2].system = \"G60\", expected one of G54 G55 G56 "
+                        "G57 G58 G59 G59.1 G59.2 G59.3"});
+}
+
+TEST(CellLoaderRejects, WorkOffsetSystemTwice) {
+  expect_rowc_rejected(edit(rowc_text(), "system: \"G57\"", "system: \"G55\""),
+                       {"rowc.textproto: work_offsets[2].system = \"G55\" is used by another work offset"});
+}
+
+TEST(CellLoaderRejects, WorkOffsetWorkPieceTwice) {
+  expect_romp_rejected(edit(romp_text(), "work_piece: \"stand 2\"", "work_piece: \"stand 1\""),
+                       {"romp.textproto: work_offsets[1].work_piece = \"stand 1\" is used by another work offset"});
+}
+
+TEST(CellLoaderRejects, WorkOffsetRotationOutOfRange) {
+  expect_romp_rejected(edit(romp_text(), "z: 0.5 } rotation_deg: 0 }\nwork_offsets { system: \"G56\"",
+                            "z: 0.5 } rotation_deg: 400 }\nwork_offsets { system: \"G56\""),
+                       {"romp.textproto: work_offsets[0].rotation_deg = 400, expected in [-360, 360]"});
+}
+
+TEST(CellLoaderRejects, WorkOffsetOriginOutsideTheWorkspace) {
+  expect_rowc_rejected(edit(rowc_text(), "origin_m { x: 1.8 y: 0.35 z: 0.7 }", "origin_m { x: 2.8 y: 0.35 z: 0.7 }"),
+                       {"rowc.textproto: work_offsets[2].origin_m = (2.8, 0.35, 0.7) (pane 3) is outside the "
+                        "workspace box (0.6, 0.25, 0.55) .. (2.4, 0.45, 1.8) m, expected inside"});
+}
+
+TEST(CellLoaderRejects, WorkOffsetWithoutOrigin) {
+  expect_romp_rejected(edit(romp_text(), "work_piece: \"stand 1\" origin_m { x: -0.3 y: -1.4 z: 0.5 } ",
+                            "work_piece: \"stand 1\" "),
+                       {"romp.textproto: work_offsets[0].origin_m: missing"});
+}
+
 }  // namespace
 }  // namespace cdpr::runtime

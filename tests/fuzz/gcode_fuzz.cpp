@@ -1,4 +1,5 @@
-// libFuzzer target of the G-code pipeline: tokenizer, interpreter, planner and the sampled
+// libFuzzer target of the G-code pipeline: reader (expressions, parameters, O-words), interpreter
+// (work offsets, loops and calls unrolled), planner and the sampled
 // workspace check (box checker, for throughput) on the ROMP and ROWC cells.
 // With clang: -fsanitize=fuzzer,address,undefined. Otherwise CDPR_FUZZ_REPLAY_MAIN provides a
 // main() that replays every file given on the command line (or in the directories given).
@@ -26,6 +27,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.rate = 50.0;              // [Hz] coarse: throughput
   options.max_duration = 600.0;     // [s]
   options.gcode.max_lines = 2000;
+  // Loops and calls unrolled: bounds far below the defaults keep every input fast.
+  options.gcode.max_executed_lines = 200000;
+  options.gcode.max_loop_iterations = 20000;
+  options.gcode.max_steps = 50000;
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   const cdpr::LoadedProgram p = cdpr::load_gcode_program(text, "fuzz.ngc", cell, options);
   if (p.trajectory == nullptr) {

@@ -141,6 +141,8 @@ class Rig {
                      std::string(dds::view(s.error_text)), s.error_line, s.error_column, s.last_request_id,
                      static_cast<bool>(s.last_request_accepted), std::string(dds::view(s.last_request_reason))};
         if (c.state == cdpr_MOTION_STATE_RUNNING) {
+          work_offsets_seen.emplace(s.work_offset, std::string(dds::view(s.work_piece)));
+          if (s.work_offset == 3) work_origin_g56 = Vec3(s.work_origin[0], s.work_origin[1], s.work_origin[2]);
           lines_seen.insert(c.line);
           if (c.progress + 1e-12 < last_running_progress) progress_monotonic = false;
           last_running_progress = c.progress;
@@ -198,6 +200,9 @@ class Rig {
   }
 
   double setpoint_speed() const { return linear(last_setpoint.twist).norm(); }
+
+  std::set<std::pair<int, std::string>> work_offsets_seen;  // (MotionStatus.work_offset, work_piece) running
+  Vec3 work_origin_g56 = Vec3::Zero();
 
   const CellModel& cell;
   TestEnvironment env;
@@ -293,6 +298,30 @@ TEST(TrajectoryService, RowcTestLineRunsToCompletionAndTheTruthFollows) {
   std::printf("rowc-test-line: %llu cycles, tracking error max %.4f mm, mean %.4f mm over %llu samples\n",
               static_cast<unsigned long long>(end_cycle - start_cycle), rig.max_tracking_error * 1e3, mean * 1e3,
               static_cast<unsigned long long>(rig.tracking_samples));
+}
+
+TEST(TrajectoryService, RowcMotionStatusNamesTheActiveWorkOffset) {
+  Rig rig("rowc");
+  ASSERT_TRUE(rig.start());
+  // Pane 1 (G55), pane 2 (G56), then back home in cell coordinates (G54).
+  const std::string text = "G21 G90 G61 F6000\nG55 G1 X100 Z100\nG56 G1 X100 Z100\nG54 G1 X1500 Z590\nM2\n";
+  const auto load = rig.request(cdpr_MOTION_REQUEST_LOAD_PROGRAM, "panes.ngc", text);
+  ASSERT_TRUE(load);
+  ASSERT_TRUE(load->accepted) << load->reason;
+  const auto start = rig.request(cdpr_MOTION_REQUEST_START);
+  ASSERT_TRUE(start);
+  ASSERT_TRUE(start->accepted) << start->reason;
+  ASSERT_TRUE(rig.observe_until(
+      [&] { return rig.status.state == cdpr_MOTION_STATE_LOADED && rig.status.progress >= 1.0; }, 20000, 120s))
+      << "program did not finish; state " << rig.status.state << " progress " << rig.status.progress;
+  EXPECT_TRUE(rig.status.error_text.empty()) << rig.status.error_text;
+  EXPECT_TRUE(rig.work_offsets_seen.count({2, "pane 1"})) << "G55 pane 1 not reported";
+  EXPECT_TRUE(rig.work_offsets_seen.count({3, "pane 2"})) << "G56 pane 2 not reported";
+  EXPECT_TRUE(rig.work_offsets_seen.count({1, ""})) << "G54 not reported";
+  EXPECT_NEAR((rig.work_origin_g56 - Vec3(1.3, 0.35, 0.7)).norm(), 0.0, 1e-12);
+  // The platform went to pane 2's (100, 100) mm: x = 1.4 m at z = 0.8 m.
+  EXPECT_GT(rig.truth_position_max.x(), 1.39);
+  EXPECT_GT(rig.truth_position_max.z(), 0.79);
 }
 
 TEST(TrajectoryService, RompRefusesBadRequestsAndTheCliTalksToIt) {

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "cdpr/trajectory/gcode_interpreter.hpp"
+
 namespace cdpr::gateway_dds {
 namespace {
 
@@ -279,6 +281,17 @@ void SnapshotAssembler::assemble(const CellInputs& in, hmi::CellSnapshot& out) {
     }
     if (in.motion->state == cdpr_MOTION_STATE_MOVING && in.motion_target) {
       set_pose(*in.motion_target, *motion.mutable_target());
+    }
+    const bool program = in.motion->state == cdpr_MOTION_STATE_RUNNING ||
+                         in.motion->state == cdpr_MOTION_STATE_PAUSED ||
+                         in.motion->state == cdpr_MOTION_STATE_STOPPING;
+    if (program && in.motion->work_offset >= 0 && in.motion->work_offset <= 9) {
+      auto& offset = *motion.mutable_work_offset();
+      offset.set_code(work_offset_code(in.motion->work_offset));
+      if (in.motion->work_piece != nullptr) offset.set_work_piece(in.motion->work_piece);
+      set_vector(Vec3(in.motion->work_origin[0], in.motion->work_origin[1], in.motion->work_origin[2]),
+                 *offset.mutable_origin());
+      offset.set_rotation(in.motion->work_origin[3]);
     }
   } else {
     motion.set_state(hmi::MOTION_STATE_UNKNOWN);

@@ -208,6 +208,28 @@ TEST(SnapshotAssembler, SafetyMotionAndMagnets) {
   EXPECT_NEAR(out.plates(0).pose().position().x(), expected.x(), 1e-9);
   EXPECT_NEAR(out.plates(0).pose().position().z(), expected.z(), 1e-9);
   EXPECT_TRUE(out.simulated());
+  EXPECT_FALSE(out.motion().has_work_offset());  // a move, not a program
+
+  // A program running in G56 (stand 2): the active work offset is shown.
+  char stand[] = "stand 2";
+  motion.state = cdpr_MOTION_STATE_RUNNING;
+  motion.work_offset = 3;
+  motion.work_origin[0] = 0.3;
+  motion.work_origin[1] = 1.4;
+  motion.work_origin[2] = 0.5;
+  motion.work_origin[3] = 0.25;
+  motion.work_piece = stand;
+  hmi::CellSnapshot running;
+  assembler.assemble(in, running);
+  ASSERT_TRUE(running.motion().has_work_offset());
+  EXPECT_EQ(running.motion().work_offset().code(), "G56");
+  EXPECT_EQ(running.motion().work_offset().work_piece(), "stand 2");
+  EXPECT_DOUBLE_EQ(running.motion().work_offset().origin().y(), 1.4);
+  EXPECT_DOUBLE_EQ(running.motion().work_offset().rotation(), 0.25);
+  motion.work_offset = -1;  // no program line yet
+  hmi::CellSnapshot starting;
+  assembler.assemble(in, starting);
+  EXPECT_FALSE(starting.motion().has_work_offset());
 }
 
 TEST(CellMessages, GeometryComesFromTheCellFile) {

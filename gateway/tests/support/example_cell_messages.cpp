@@ -107,6 +107,10 @@ hmi::CellSnapshot example_snapshot(std::uint64_t cycle, std::size_t plate_count)
   motion->set_program_name("pick_and_place");
   motion->set_running_line(12);
   motion->set_progress(0.25);
+  motion->mutable_work_offset()->set_code("G56");
+  motion->mutable_work_offset()->set_work_piece("stand 2");
+  set_vector(motion->mutable_work_offset()->mutable_origin(), 0.3, 1.4, 0.5);
+  motion->mutable_work_offset()->set_rotation(0.0);
   auto* control = snapshot.mutable_control();
   for (std::size_t i = 0; i < cable_count; ++i) {
     control->add_joint_error(1e-4 * static_cast<double>(i));

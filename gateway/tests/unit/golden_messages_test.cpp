@@ -96,6 +96,9 @@ TEST_F(GoldenMessagesTest, SnapshotFieldsHaveTheirKnownValues) {
   EXPECT_DOUBLE_EQ(snapshot.payload().mass(), 18.6);
   EXPECT_EQ(snapshot.safety().state(), hmi::SAFETY_STATE_OPERATIONAL);
   EXPECT_EQ(snapshot.motion().running_line(), 12U);
+  EXPECT_EQ(snapshot.motion().work_offset().code(), "G56");
+  EXPECT_EQ(snapshot.motion().work_offset().work_piece(), "stand 2");
+  EXPECT_DOUBLE_EQ(snapshot.motion().work_offset().origin().y(), 1.4);
   EXPECT_TRUE(snapshot.control().tda_feasible());
 }
 

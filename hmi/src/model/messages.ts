@@ -95,6 +95,13 @@ export interface ProgramError {
   text: string;
 }
 
+export interface WorkOffset {
+  code: string; // "G54" .. "G59.3", "G53" = cell coordinates
+  work_piece: string; // e.g. "pane 2"; may be empty
+  origin: Vector3 | null; // [m] the program's zero in the base frame
+  rotation: number; // [rad] about the base frame's z axis
+}
+
 export interface MotionStatus {
   state: MotionStateKind;
   program_name: string;
@@ -102,6 +109,7 @@ export interface MotionStatus {
   progress: number;
   error: ProgramError | null;
   target?: Pose | null; // move-to / home target while moving there
+  work_offset?: WorkOffset | null; // work coordinate system of the running line
 }
 
 export interface ControlFigures {

@@ -4,6 +4,7 @@
 import type { AppState } from "../app_state";
 import type { ProgramCommand } from "../model/messages";
 import { formatProgramError, parseProgramError, programErrorFromStatus, type ProgramErrorView } from "../model/program_error";
+import { formatWorkOffset } from "../model/work_offset";
 import { h, operatorControl, setHidden, setText } from "./dom";
 
 export const BUILTIN_PROGRAMS = ["romp-test-trajectory", "rowc-test-line", "rowc-cleaning", "romp-pick-place"];
@@ -164,12 +165,13 @@ export class ProgramPanel {
     const motion = this.state.snapshot?.motion;
     const line = motion?.running_line ?? 0;
     const busy = motion?.state === "MOTION_STATE_RUNNING" || motion?.state === "MOTION_STATE_HOMING" || motion?.state === "MOTION_STATE_MOVING_TO";
+    const offsetText = formatWorkOffset(motion?.work_offset);
     this.buttons.pause.classList.toggle("hint-active", motion?.state === "MOTION_STATE_RUNNING");
     this.buttons.resume.classList.toggle("hint-active", motion?.state === "MOTION_STATE_PAUSED");
     setText(
       this.statusLine,
       motion
-        ? `${motion.program_name || "no program"} · ${busy || motion.state === "MOTION_STATE_PAUSED" ? `line ${line} · ` : ""}${Math.round((motion.progress ?? 0) * 100)} % done`
+        ? `${motion.program_name || "no program"} · ${busy || motion.state === "MOTION_STATE_PAUSED" ? `line ${line} · ` : ""}${offsetText ? `${offsetText} · ` : ""}${Math.round((motion.progress ?? 0) * 100)} % done`
         : "No program",
     );
     if (line !== this.runningLine) {

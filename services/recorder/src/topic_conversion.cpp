@@ -71,6 +71,9 @@ void to_proto(const cdpr_MotionStatus& in, recording::MotionStatus& out) {
   out.set_last_request_accepted(in.last_request_accepted);
   out.set_last_request_reason(text(in.last_request_reason));
   out.set_teleop_operator(text(in.teleop_operator));
+  out.set_work_offset(in.work_offset);
+  copy(in.work_origin, out.mutable_work_origin());
+  out.set_work_piece(text(in.work_piece));
 }
 
 void to_proto(const cdpr_PayloadEstimate& in, recording::PayloadEstimate& out) {

@@ -141,6 +141,9 @@ struct StatusData {
   bool last_request_accepted = true;
   std::string last_request_reason;
   std::string teleop_operator;
+  int work_offset = -1;                      // 1..9 = G54..G59.3, 0 = G53, -1 = none
+  std::array<double, 4> work_origin{};       // [m, m, m, rad] program zero in F_b, rotation about z
+  std::string work_piece;
 };
 
 struct LoadedEntry {
@@ -227,6 +230,9 @@ struct TrajectoryService::Impl {
   double ramp_time(double path_speed) const;
   void begin_safety_stop(double now);
   void finish_run(const char* why);
+  void set_work_frame(int frame);
+  int status_frame = -1;                       // work frame in the status (set_work_frame)
+  const Trajectory* status_frame_of = nullptr; // of this trajectory
   void send_io(const IoState& io, std::uint32_t mask, std::uint64_t cycle);
   void start_job(JobKind kind, std::uint64_t id, std::string name, std::string text, const Pose& from);
   ProgramOptions program_options(const Pose& from) const;
@@ -460,7 +466,25 @@ void TrajectoryService::Impl::begin_run(std::shared_ptr<const Trajectory> trajec
   status.error_column = 0;
   status.progress = 0.0;
   status.line = 0;
+  set_work_frame(-1);
   set_activity(next);
+}
+
+// The work frame of the running line into the status (frame: Trajectory::work_frames index).
+void TrajectoryService::Impl::set_work_frame(int frame) {
+  if (frame == status_frame && running.get() == status_frame_of) return;  // unchanged (every cycle)
+  status_frame = frame;
+  status_frame_of = running.get();
+  const bool have = running && frame >= 0 && frame < static_cast<int>(running->work_frames.size());
+  const WorkFrame f = have ? running->work_frames[static_cast<std::size_t>(frame)] : WorkFrame{0, {}, 0.0, {}};
+  status.work_offset = have ? f.system : -1;
+  const double c = std::cos(f.rotation), s = std::sin(f.rotation);
+  const Vec3 zero = f.origin + Vec3(c * f.shift.x() - s * f.shift.y(), s * f.shift.x() + c * f.shift.y(), f.shift.z());
+  status.work_origin = {zero.x(), zero.y(), zero.z(), f.rotation};
+  status.work_piece.clear();
+  for (const WorkOffset& w : cell.work_offsets) {
+    if (w.system == f.system && f.system > 0) status.work_piece = w.work_piece;
+  }
 }
 
 void TrajectoryService::Impl::finish_run(const char* why) {
@@ -904,6 +928,7 @@ void TrajectoryService::Impl::compute_setpoint(const cdpr_DriveState& s, double 
       step_runner(now, dt);
       if (running_program) {
         status.line = raw.line;
+        set_work_frame(raw.frame);
         status.progress = running->duration() > 0.0 ? program_time / running->duration() : 1.0;
       }
       break;
@@ -1061,6 +1086,9 @@ void TrajectoryService::Impl::publish_status(std::uint64_t cycle) {
   m.last_request_accepted = status.last_request_accepted;
   dds::assign_string(m.last_request_reason, status.last_request_reason);
   dds::assign_string(m.teleop_operator, status.teleop_operator);
+  m.work_offset = status.work_offset;
+  for (std::size_t k = 0; k < 4; ++k) m.work_origin[k] = status.work_origin[k];
+  dds::assign_string(m.work_piece, status.work_piece);
   (void)status_writer.write(m);
   status_dirty = false;
   status_cycle = cycle;

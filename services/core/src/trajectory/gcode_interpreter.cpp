@@ -6,6 +6,9 @@
 #endif
 
 #include <algorithm>
+#include <array>
+#include <functional>
+#include <map>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -44,9 +47,52 @@ struct Modal {
   double tool = 0.0;        // [m]
   bool jet = false;
   bool ended = false;
+  int system = 1;              // 1..9 = G54 .. G59.3
+  Vec3 origin = Vec3::Zero();  // [m] of the active system, F_b
+  double rotation = 0.0;       // [rad] of the active system, about z
+  double cos_r = 1.0;
+  double sin_r = 0.0;
+  Vec3 shift = Vec3::Zero();   // [m] G92 offset, program axes
 };
 
-class Interpreter {
+// Numbered parameters of the work offsets (LinuxCNC numbering), values in mm and degrees.
+constexpr int kParamG92Enabled = 5210;  // 1 while a G92 offset is applied
+constexpr int kParamG92 = 5211;         // x, y, z of the G92 offset
+constexpr int kParamSystem = 5220;      // active system 1..9
+constexpr int kParamPosition = 5420;    // x y z a b c of the current point, program coordinates
+int system_base(int system) { return 5201 + 20 * system; }  // x y z a b c u v w R of G54 = 5221..
+constexpr int kRotationIndex = 9;       // R (rotation about z) after x y z a b c u v w
+
+// Parameter store: numbered #1..#5602, named locals per call level and _globals.
+class Parameters {
+ public:
+  Parameters() : numbered_(kGcodeParameterCount, 0.0) { scopes_.emplace_back(); }
+  [[nodiscard]] double get(int index) const { return numbered_[static_cast<std::size_t>(index)]; }
+  void set(int index, double value) { numbered_[static_cast<std::size_t>(index)] = value; }
+  [[nodiscard]] bool named(std::string_view name, double& value) const {
+    const auto& map = !name.empty() && name.front() == '_' ? globals_ : scopes_.back();
+    const auto it = map.find(name);
+    if (it == map.end()) return false;
+    value = it->second;
+    return true;
+  }
+  void set_named(const std::string& name, double value) {
+    auto& map = !name.empty() && name.front() == '_' ? globals_ : scopes_.back();
+    map[name] = value;
+  }
+  void push_scope() { scopes_.emplace_back(); }
+  void pop_scope() {
+    if (scopes_.size() > 1) scopes_.pop_back();
+  }
+
+ private:
+  using Map = std::map<std::string, double, std::less<>>;
+  std::vector<double> numbered_;
+  Map globals_;
+  std::vector<Map> scopes_;
+};
+
+class Interpreter final : public GcodeParameterReader {
  public:
   Interpreter(std::string_view name, const CellModel& cell, const Pose& start, double start_tool,
               const GcodeOptions& options, GcodeProgram& program, std::vector<GcodeError>& errors)
@@ -64,12 +110,36 @@ class Interpreter {
       scale_.rotation = std::max(scale_.rotation, cleaning.rotation);
       scale_.tool_axis = std::max(scale_.tool_axis, cleaning.tool_axis);
     }
+    for (const WorkOffset& w : cell.work_offsets) {
+      if (w.system < 1 || w.system > 9) continue;
+      const int base = system_base(w.system);
+      for (int k = 0; k < 3; ++k) parameters_.set(base + k, w.origin(k) * 1000.0);
+      parameters_.set(base + kRotationIndex, w.rotation / kDeg);
+    }
+    select_system(1);
   }
+
+  // GcodeParameterReader
+  [[nodiscard]] double numbered(int index) const override {
+    if (index >= kParamPosition && index < kParamPosition + 3) {
+      return program_point(modal_.position)(index - kParamPosition) / length_factor();
+    }
+    if (index >= kParamPosition + 3 && index < kParamPosition + 6) {
+      return modal_.angles_deg(index - kParamPosition - 3);
+    }
+    return parameters_.get(index);
+  }
+  [[nodiscard]] bool named(std::string_view name, double& value) const override {
+    return parameters_.named(name, value);
+  }
+  Parameters& parameters() { return parameters_; }
+  void set_context(std::string context) { context_ = std::move(context); }
+  [[nodiscard]] std::size_t step_count() const { return program_.steps.size(); }
 
   [[nodiscard]] bool ended() const { return modal_.ended; }
 
   void error(int line, int column, std::string message) {
-    errors_.push_back({std::string(name_), line, column, std::move(message)});
+    errors_.push_back({std::string(name_), line, column, std::move(message) + context_});
   }
 
   // Returns false on an error in this line (reported).
@@ -82,8 +152,52 @@ class Interpreter {
                                                                   : cell_.motion;
   }
   bool output_event(int line_no, const GcodeWord& m, const GcodeWord* p);
+  void select_system(int system) {
+    modal_.system = system;
+    const int base = system_base(system);
+    modal_.origin = Vec3(parameters_.get(base), parameters_.get(base + 1), parameters_.get(base + 2)) * 1e-3;
+    modal_.rotation = parameters_.get(base + kRotationIndex) * kDeg;
+    modal_.cos_r = std::cos(modal_.rotation);
+    modal_.sin_r = std::sin(modal_.rotation);
+    parameters_.set(kParamSystem, system);
+    frame_dirty_ = true;
+  }
+  void set_shift(const Vec3& shift, bool store) {
+    modal_.shift = shift;
+    if (store) {
+      for (int k = 0; k < 3; ++k) parameters_.set(kParamG92 + k, shift(k) * 1000.0);
+    }
+    frame_dirty_ = true;
+  }
+  [[nodiscard]] Vec3 rotate(const Vec3& v) const {
+    return {modal_.cos_r * v.x() - modal_.sin_r * v.y(), modal_.sin_r * v.x() + modal_.cos_r * v.y(), v.z()};
+  }
+  [[nodiscard]] Vec3 unrotate(const Vec3& v) const {
+    return {modal_.cos_r * v.x() + modal_.sin_r * v.y(), -modal_.sin_r * v.x() + modal_.cos_r * v.y(), v.z()};
+  }
+  // Program coordinates [m] of a cell point and back (the active system and G92 offset).
+  [[nodiscard]] Vec3 program_point(const Vec3& cell_point) const {
+    return unrotate(cell_point - modal_.origin) - modal_.shift;
+  }
+  [[nodiscard]] Vec3 cell_point(const Vec3& program) const {
+    return modal_.origin + rotate(program + modal_.shift);
+  }
+  [[nodiscard]] bool identity_frame() const {
+    return modal_.rotation == 0.0 && modal_.origin.isZero(0.0) && modal_.shift.isZero(0.0);
+  }
+  [[nodiscard]] std::string frame_name(bool machine) const {
+    if (machine) return "G53";
+    std::string s = work_offset_code(modal_.system);
+    if (!modal_.shift.isZero(0.0)) s += " + G92";
+    return s;
+  }
+  int frame_index(bool machine);
+  bool set_offsets(int line_no, const GcodeWord& g10, const GcodeWord* l, const GcodeWord* p,
+                   const std::optional<GcodeWord> (&value)[26]);
+  bool set_g92(int line_no, const GcodeWord& g92, const std::optional<GcodeWord> (&value)[26]);
   bool motion(int line_no, int motion_code, const GcodeWord* motion_word,
-              const std::optional<GcodeWord> (&value)[26], const GcodeWord* first_axis);
+              const std::optional<GcodeWord> (&value)[26], const GcodeWord* first_axis,
+              bool machine);
   void push(PlanStep step, int column, std::string word) {
     program_.steps.push_back(std::move(step));
     program_.sources.push_back({program_.steps.back().line, column, std::move(word)});
@@ -96,7 +210,37 @@ class Interpreter {
   std::vector<GcodeError>& errors_;
   Modal modal_;
   AngularScale scale_;
+  Parameters parameters_;
+  std::string context_;       // " (in o<name> called from line N ...)" inside subroutines
+  bool frame_dirty_ = true;   // offsets changed since the last frame
+  int frame_ = -1;            // program_.frames index of the active system
+  int machine_frame_ = -1;    // program_.frames index of G53
+  std::vector<const GcodeWord*> g_words_;  // work lists of line()
+  std::vector<const GcodeWord*> m_words_;
 };
+
+int Interpreter::frame_index(bool machine) {
+  if (machine) {
+    if (machine_frame_ < 0) {
+      program_.frames.push_back(WorkFrame{0, Vec3::Zero(), 0.0, Vec3::Zero()});
+      machine_frame_ = static_cast<int>(program_.frames.size()) - 1;
+    }
+    return machine_frame_;
+  }
+  if (frame_dirty_ || frame_ < 0) {
+    const WorkFrame f{modal_.system, modal_.origin, modal_.rotation, modal_.shift};
+    const bool same = frame_ >= 0 && program_.frames[static_cast<std::size_t>(frame_)].system == f.system &&
+                      program_.frames[static_cast<std::size_t>(frame_)].origin == f.origin &&
+                      program_.frames[static_cast<std::size_t>(frame_)].rotation == f.rotation &&
+                      program_.frames[static_cast<std::size_t>(frame_)].shift == f.shift;
+    if (!same) {
+      program_.frames.push_back(f);
+      frame_ = static_cast<int>(program_.frames.size()) - 1;
+    }
+    frame_dirty_ = false;
+  }
+  return frame_;
+}
 
 int letter_index(char c) { return c - 'A'; }
 
@@ -160,7 +304,8 @@ bool Interpreter::output_event(int line_no, const GcodeWord& m, const GcodeWord*
 }
 
 bool Interpreter::motion(int line_no, int code, const GcodeWord* motion_word,
-                         const std::optional<GcodeWord> (&value)[26], const GcodeWord* first_axis) {
+                         const std::optional<GcodeWord> (&value)[26], const GcodeWord* first_axis,
+                         bool machine) {
   const GcodeWord& named = motion_word != nullptr ? *motion_word : *first_axis;
   const std::string gname = motion_word != nullptr ? word_text(*motion_word) : "G" + std::to_string(code);
   const double f = length_factor();
@@ -168,22 +313,54 @@ bool Interpreter::motion(int line_no, int code, const GcodeWord* motion_word,
     const auto& v = value[letter_index(c)];
     return v ? &*v : nullptr;
   };
-  // Targets.
-  Vec3 target = modal_.position;
+  // Frame of this line: the active work system, or the cell's own for G53.
+  const Modal saved = modal_;
+  if (machine) {
+    modal_.origin.setZero();
+    modal_.rotation = 0.0;
+    modal_.cos_r = 1.0;
+    modal_.sin_r = 0.0;
+    modal_.shift.setZero();
+  }
+  const bool identity = identity_frame();
+  const bool rotated = modal_.rotation != 0.0;
+  // Targets: program coordinates, then cell coordinates.
+  const Vec3 start_program = program_point(modal_.position);
+  Vec3 target_program = start_program;
   const char axes[3] = {'X', 'Y', 'Z'};
   const char* axis_names[3] = {"x", "y", "z"};
   for (int k = 0; k < 3; ++k) {
     if (const GcodeWord* w = get(axes[k])) {
-      target(k) = (modal_.incremental ? modal_.position(k) : 0.0) + w->value * f;
-      if (!(target(k) >= cell_.workspace.min(k) - 1e-9 && target(k) <= cell_.workspace.max(k) + 1e-9)) {
-        error(line_no, w->column,
-              word_text(*w) + ": target " + axis_names[k] + " = " + fmt(target(k)) +
-                  " m is outside the workspace [" + fmt(cell_.workspace.min(k)) + ", " +
-                  fmt(cell_.workspace.max(k)) + "] m");
-        return false;
-      }
+      target_program(k) = (modal_.incremental ? start_program(k) : 0.0) + w->value * f;
     }
   }
+  Vec3 target = modal_.position;
+  if (identity) {
+    for (int k = 0; k < 3; ++k) {
+      if (const GcodeWord* w = get(axes[k])) target(k) = (modal_.incremental ? modal_.position(k) : 0.0) + w->value * f;
+    }
+  } else if (!rotated) {
+    for (int k = 0; k < 3; ++k) {
+      if (get(axes[k]) != nullptr) target(k) = modal_.origin(k) + target_program(k) + modal_.shift(k);
+    }
+  } else if (get('X') || get('Y') || get('Z')) {
+    target = cell_point(target_program);
+  }
+  const GcodeWord* first_xyz = get('X') ? get('X') : get('Y') ? get('Y') : get('Z');
+  for (int k = 0; k < 3; ++k) {
+    const GcodeWord* w = rotated ? (target(k) != modal_.position(k) ? first_xyz : nullptr) : get(axes[k]);
+    if (w == nullptr) continue;
+    if (!(target(k) >= cell_.workspace.min(k) - 1e-9 && target(k) <= cell_.workspace.max(k) + 1e-9)) {
+      error(line_no, w->column,
+            word_text(*w) + ": target " + axis_names[k] + " = " + fmt(target(k)) +
+                " m is outside the workspace [" + fmt(cell_.workspace.min(k)) + ", " +
+                fmt(cell_.workspace.max(k)) + "] m" +
+                (identity ? std::string() : " (cell coordinates, in " + frame_name(machine) + ")"));
+      modal_ = saved;
+      return false;
+    }
+  }
+  modal_ = saved;
   Vec3 angles = modal_.angles_deg;
   const char rot[3] = {'A', 'B', 'C'};
   for (int k = 0; k < 3; ++k) {
@@ -242,6 +419,7 @@ bool Interpreter::motion(int line_no, int code, const GcodeWord* motion_word,
     }
     st.segment = make_line(modal_.position, target, R0, R1, modal_.tool, tool, scale_, line_no);
   } else {
+    // Geometry in program axes (the rotation about z keeps lengths and angles), then in F_b.
     // Plane: in-plane axes (u, v) and normal n; offsets letters.
     int iu = 0, iv = 1, in = 2;
     char lu = 'I', lv = 'J', ln = 'K';
@@ -263,8 +441,10 @@ bool Interpreter::motion(int line_no, int code, const GcodeWord* motion_word,
       error(line_no, named.column, gname + ": arc without centre (I J K) or radius (R)");
       return false;
     }
-    const Vec3 start = modal_.position;
-    Vec3 chord = target - start;
+    // Program-axis start and end: the cell points seen in the active (or G53) frame.
+    const Vec3 start = machine ? modal_.position : (identity_frame() ? modal_.position : program_point(modal_.position));
+    const Vec3 end = machine ? target : (identity_frame() ? target : program_point(target));
+    Vec3 chord = end - start;
     chord(in) = 0.0;
     Vec3 center = start;
     if (has_r) {
@@ -289,7 +469,7 @@ bool Interpreter::motion(int line_no, int code, const GcodeWord* motion_word,
     }
     Vec3 r0 = start - center;
     r0(in) = 0.0;
-    Vec3 r1 = target - center;
+    Vec3 r1 = end - center;
     r1(in) = 0.0;
     const double rad0 = r0.norm();
     const double rad1 = r1.norm();
@@ -313,9 +493,14 @@ bool Interpreter::motion(int line_no, int code, const GcodeWord* motion_word,
       sweep = 2.0 * std::numbers::pi - theta;
       if (sweep <= 1e-12) sweep = 2.0 * std::numbers::pi;
     }
-    st.segment = make_arc(start, target, center, normal, sweep, R0, R1, modal_.tool, tool, scale_,
+    if (!machine && !identity_frame()) {
+      center = cell_point(center);
+      normal = rotate(normal);
+    }
+    st.segment = make_arc(modal_.position, target, center, normal, sweep, R0, R1, modal_.tool, tool, scale_,
                           line_no);
   }
+  st.segment.frame = frame_index(machine);
   modal_.position = target;
   modal_.angles_deg = angles;
   modal_.tool = tool;
@@ -323,10 +508,117 @@ bool Interpreter::motion(int line_no, int code, const GcodeWord* motion_word,
   return true;
 }
 
+bool Interpreter::set_offsets(int line_no, const GcodeWord& g10, const GcodeWord* l,
+                              const GcodeWord* p, const std::optional<GcodeWord> (&value)[26]) {
+  auto get = [&](char c) -> const GcodeWord* {
+    const auto& v = value[letter_index(c)];
+    return v ? &*v : nullptr;
+  };
+  if (l == nullptr) {
+    error(line_no, g10.column, word_text(g10) + ": missing L word (L2 or L20)");
+    return false;
+  }
+  if (l->value != 2.0 && l->value != 20.0) {
+    error(line_no, l->column, word_text(g10) + " " + word_text(*l) + ": unsupported (G10 L2 and G10 L20 set work offsets)");
+    return false;
+  }
+  if (p == nullptr) {
+    error(line_no, g10.column, word_text(g10) + ": missing P word (coordinate system 1..9, 0 = active)");
+    return false;
+  }
+  if (!(p->value >= 0.0 && p->value <= 9.0) || p->value != std::floor(p->value)) {
+    error(line_no, p->column, word_text(*p) + ": coordinate system must be 0 (active) or 1..9 (G54..G59.3)");
+    return false;
+  }
+  for (char c : {'A', 'B', 'C', 'W', 'I', 'J', 'K'}) {
+    if (const GcodeWord* w = get(c)) {
+      error(line_no, w->column, word_text(*w) + ": unused word (G10 sets X Y Z and the rotation R)");
+      return false;
+    }
+  }
+  const int system = p->value == 0.0 ? modal_.system : static_cast<int>(p->value);
+  const int base = system_base(system);
+  const double f = length_factor();
+  const GcodeWord* r = get('R');
+  if (r != nullptr && std::abs(r->value) > 360.0) {
+    error(line_no, r->column, word_text(*r) + ": rotation " + fmt(r->value) + " deg outside [-360, 360] deg");
+    return false;
+  }
+  const char axes[3] = {'X', 'Y', 'Z'};
+  if (l->value == 2.0) {
+    for (int k = 0; k < 3; ++k) {
+      if (const GcodeWord* w = get(axes[k])) parameters_.set(base + k, w->value * f * 1000.0);
+    }
+    if (r != nullptr) parameters_.set(base + kRotationIndex, r->value);
+  } else {
+    // L20: the origin such that the current point has the given coordinates in `system`.
+    const Vec3 origin = Vec3(parameters_.get(base), parameters_.get(base + 1), parameters_.get(base + 2)) * 1e-3;
+    const double old_rotation = parameters_.get(base + kRotationIndex) * kDeg;
+    const double rotation = r != nullptr ? r->value * kDeg : old_rotation;
+    const Vec3 d = modal_.position - origin;
+    const double c0 = std::cos(old_rotation), s0 = std::sin(old_rotation);
+    Vec3 w(c0 * d.x() + s0 * d.y(), -s0 * d.x() + c0 * d.y(), d.z());
+    w -= modal_.shift;
+    for (int k = 0; k < 3; ++k) {
+      if (const GcodeWord* word = get(axes[k])) w(k) = word->value * f;
+    }
+    const Vec3 q = w + modal_.shift;
+    const double c1 = std::cos(rotation), s1 = std::sin(rotation);
+    const Vec3 o = modal_.position - Vec3(c1 * q.x() - s1 * q.y(), s1 * q.x() + c1 * q.y(), q.z());
+    for (int k = 0; k < 3; ++k) parameters_.set(base + k, o(k) * 1000.0);
+    parameters_.set(base + kRotationIndex, rotation / kDeg);
+  }
+  if (system == modal_.system) select_system(system);
+  return true;
+}
+
+bool Interpreter::set_g92(int line_no, const GcodeWord& g92, const std::optional<GcodeWord> (&value)[26]) {
+  auto get = [&](char c) -> const GcodeWord* {
+    const auto& v = value[letter_index(c)];
+    return v ? &*v : nullptr;
+  };
+  const int code = static_cast<int>(std::lround(g92.value * 10.0));
+  if (code != 920) {
+    if (code == 921) {
+      set_shift(Vec3::Zero(), true);
+      parameters_.set(kParamG92Enabled, 0.0);
+    } else if (code == 922) {
+      set_shift(Vec3::Zero(), false);
+      parameters_.set(kParamG92Enabled, 0.0);
+    } else {  // 923: restore from the parameters
+      set_shift(Vec3(parameters_.get(kParamG92), parameters_.get(kParamG92 + 1), parameters_.get(kParamG92 + 2)) * 1e-3,
+                false);
+      parameters_.set(kParamG92Enabled, 1.0);
+    }
+    return true;
+  }
+  for (char c : {'A', 'B', 'C', 'W', 'I', 'J', 'K', 'R'}) {
+    if (const GcodeWord* w = get(c)) {
+      error(line_no, w->column, word_text(*w) + ": unused word (G92 shifts X Y Z)");
+      return false;
+    }
+  }
+  if (!get('X') && !get('Y') && !get('Z')) {
+    error(line_no, g92.column, word_text(g92) + ": missing axis word (X Y Z: the coordinates of the current point)");
+    return false;
+  }
+  const Vec3 seen = unrotate(modal_.position - modal_.origin);  // program point + shift
+  Vec3 shift = modal_.shift;
+  const char axes[3] = {'X', 'Y', 'Z'};
+  for (int k = 0; k < 3; ++k) {
+    if (const GcodeWord* w = get(axes[k])) shift(k) = seen(k) - w->value * length_factor();
+  }
+  set_shift(shift, true);
+  parameters_.set(kParamG92Enabled, 1.0);
+  return true;
+}
+
 bool Interpreter::line(int line_no, const std::vector<GcodeWord>& words) {
   std::optional<GcodeWord> value[26];
-  std::vector<const GcodeWord*> g_words;
-  std::vector<const GcodeWord*> m_words;
+  std::vector<const GcodeWord*>& g_words = g_words_;
+  std::vector<const GcodeWord*>& m_words = m_words_;
+  g_words.clear();
+  m_words.clear();
   const GcodeWord* first_axis = nullptr;
   for (std::size_t i = 0; i < words.size(); ++i) {
     const GcodeWord& w = words[i];
@@ -340,7 +632,7 @@ bool Interpreter::line(int line_no, const std::vector<GcodeWord>& words) {
       case 'G': g_words.push_back(&w); continue;
       case 'M': m_words.push_back(&w); continue;
       case 'F': case 'X': case 'Y': case 'Z': case 'A': case 'B': case 'C': case 'W':
-      case 'I': case 'J': case 'K': case 'R': case 'P': {
+      case 'I': case 'J': case 'K': case 'R': case 'P': case 'L': {
         auto& slot = value[letter_index(w.letter)];
         if (slot) {
           error(line_no, w.column, word_text(w) + ": " + std::string(1, w.letter) +
@@ -360,11 +652,12 @@ bool Interpreter::line(int line_no, const std::vector<GcodeWord>& words) {
   }
   // G words by modal group.
   const GcodeWord* group_motion = nullptr;
-  const GcodeWord* group_dwell = nullptr;
+  const GcodeWord* group_nonmodal = nullptr;  // G4 G10 G53 G92 G92.1 G92.2 G92.3
   const GcodeWord* group_plane = nullptr;
   const GcodeWord* group_units = nullptr;
   const GcodeWord* group_path = nullptr;
   const GcodeWord* group_distance = nullptr;
+  const GcodeWord* group_system = nullptr;
   for (const GcodeWord* g : g_words) {
     const double code10 = std::round(g->value * 10.0);
     const GcodeWord** group = nullptr;
@@ -375,9 +668,12 @@ bool Interpreter::line(int line_no, const std::vector<GcodeWord>& words) {
     }
     switch (static_cast<int>(code10)) {
       case 0: case 10: case 20: case 30: group = &group_motion; break;
-      case 40: group = &group_dwell; break;
+      case 40: case 100: case 530: case 920: case 921: case 922: case 923: group = &group_nonmodal; break;
       case 170: case 180: case 190: group = &group_plane; break;
       case 200: case 210: group = &group_units; break;
+      case 540: case 550: case 560: case 570: case 580: case 590: case 591: case 592: case 593:
+        group = &group_system;
+        break;
       case 610: case 640: group = &group_path; break;
       case 900: case 910: group = &group_distance; break;
       default:
@@ -391,6 +687,11 @@ bool Interpreter::line(int line_no, const std::vector<GcodeWord>& words) {
     }
     *group = g;
   }
+  const int nonmodal = group_nonmodal ? static_cast<int>(std::lround(group_nonmodal->value * 10.0)) : 0;
+  const GcodeWord* group_dwell = nonmodal == 40 ? group_nonmodal : nullptr;
+  const GcodeWord* group_g10 = nonmodal == 100 ? group_nonmodal : nullptr;
+  const GcodeWord* group_g53 = nonmodal == 530 ? group_nonmodal : nullptr;
+  const GcodeWord* group_g92 = nonmodal >= 920 ? group_nonmodal : nullptr;
   const GcodeWord* group_stop = nullptr;
   const GcodeWord* group_jet = nullptr;
   const GcodeWord* group_io = nullptr;
@@ -420,20 +721,35 @@ bool Interpreter::line(int line_no, const std::vector<GcodeWord>& words) {
   const GcodeWord* p = get('P');
   const bool g64 = group_path != nullptr && std::lround(group_path->value * 10.0) == 640;
   {
-    int p_users = (group_dwell ? 1 : 0) + (group_io ? 1 : 0) + (g64 ? 1 : 0);
+    int p_users = (group_dwell ? 1 : 0) + (group_io ? 1 : 0) + (g64 ? 1 : 0) + (group_g10 ? 1 : 0);
     if (p != nullptr && p_users == 0) {
       error(line_no, p->column, word_text(*p) + ": unused word (P goes with G4, G64 or M62-M65)");
       return false;
     }
     if (p_users > 1) {
-      const GcodeWord* second = group_io ? group_io : group_path;
+      const GcodeWord* second = group_io ? group_io : group_g10 ? group_g10 : group_path;
       error(line_no, second->column, word_text(*second) + ": P is needed by more than one word on the line");
       return false;
     }
   }
+  if (const GcodeWord* l = get('L'); l != nullptr && group_g10 == nullptr) {
+    error(line_no, l->column, word_text(*l) + ": unused word (L goes with G10)");
+    return false;
+  }
+  // G10 and G92 take the axis words of the line: no motion on it.
+  const GcodeWord* offset_word = group_g10 ? group_g10 : group_g92;
+  if (offset_word != nullptr && group_motion != nullptr) {
+    error(line_no, group_motion->column, word_text(*group_motion) + ": motion on a line with " +
+                                             word_text(*offset_word) + " (its axis words set the offset)");
+    return false;
+  }
   // Modal settings first (so F and the coordinates use this line's units).
   if (group_plane) modal_.plane = static_cast<int>(std::lround(group_plane->value));
   if (group_units) modal_.inches = std::lround(group_units->value) == 20;
+  if (group_system) {
+    const int code = static_cast<int>(std::lround(group_system->value * 10.0));
+    select_system(code < 590 ? (code - 540) / 10 + 1 : code == 590 ? 6 : code - 591 + 7);
+  }
   if (group_distance) modal_.incremental = std::lround(group_distance->value) == 91;
   if (group_path) {
     if (g64) {
@@ -485,20 +801,40 @@ bool Interpreter::line(int line_no, const std::vector<GcodeWord>& words) {
     st.dwell = p->value;
     push(st, group_dwell->column, word_text(*group_dwell));
   }
+  if (group_g10) {
+    if (!set_offsets(line_no, *group_g10, get('L'), p, value)) return false;
+  } else if (group_g92) {
+    if (!set_g92(line_no, *group_g92, value)) return false;
+  }
   if (group_motion) modal_.motion = static_cast<int>(std::lround(group_motion->value));
   const int code = modal_.motion;
-  if (first_axis != nullptr) {
+  if (group_g53 != nullptr) {
+    if (code != 0 && code != 1) {
+      error(line_no, group_g53->column, word_text(*group_g53) + ": needs G0 or G1 (motion in cell coordinates)");
+      return false;
+    }
+    if (modal_.incremental) {
+      error(line_no, group_g53->column, word_text(*group_g53) + ": not allowed in incremental mode (G91)");
+      return false;
+    }
+    if (first_axis == nullptr) {
+      error(line_no, group_g53->column, word_text(*group_g53) + ": missing axis word");
+      return false;
+    }
+  }
+  if (first_axis != nullptr && offset_word == nullptr) {
     if (code < 0) {
       error(line_no, first_axis->column, word_text(*first_axis) + ": axis word without motion mode (G0, G1, G2 or G3)");
       return false;
     }
-    if (!motion(line_no, code, group_motion, value, first_axis)) return false;
+    if (!motion(line_no, code, group_motion, value, first_axis, group_g53 != nullptr)) return false;
   } else {
     if (group_motion && (code == 2 || code == 3)) {
       error(line_no, group_motion->column, word_text(*group_motion) + ": arc without end point (no axis word)");
       return false;
     }
     for (char c : {'I', 'J', 'K', 'R'}) {
+      if (c == 'R' && group_g10 != nullptr) continue;
       if (const GcodeWord* w = get(c)) {
         error(line_no, w->column, word_text(*w) + ": unused word (no arc on the line)");
         return false;
@@ -517,7 +853,216 @@ bool Interpreter::line(int line_no, const std::vector<GcodeWord>& words) {
   return true;
 }
 
+// ---------------------------------------------------------------------------------------------
+// Program structure and execution of the O-words.
+
+struct ProgramLine {
+  std::string_view text;
+  int oword = -1;  // index into Structure::owords, -1 for a plain line
+};
+
+struct OwordInfo {
+  OwordKind kind = OwordKind::kNone;
+  std::string label;
+  int line = 0;        // program line index (0-based)
+  int column = 1;
+  int next = -1;       // if/elseif: the next branch (elseif, else, endif); do: its closing while
+  int end = -1;        // the block's last line: endsub, endif, endwhile, closing while, endrepeat
+  int head = -1;       // endwhile / closing while / endrepeat / break / continue / return: block head line
+};
+
+struct Structure {
+  std::vector<ProgramLine> lines;
+  std::vector<OwordInfo> owords;
+  std::map<std::string, int, std::less<>> subs;  // label -> line index of "sub"
+  bool truncated = false;                         // more than max_lines lines
+};
+
+bool is_loop(OwordKind k) { return k == OwordKind::kWhile || k == OwordKind::kDo || k == OwordKind::kRepeat; }
+
+// Splits the text into lines and matches the O-word blocks. Errors go to `report`.
+template <typename Report>
+void scan_structure(std::string_view text, const GcodeOptions& options, Structure& s, Report&& report) {
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string_view::npos) end = text.size();
+    if (static_cast<int>(s.lines.size()) >= options.max_lines) {
+      s.truncated = true;
+      break;
+    }
+    s.lines.push_back({text.substr(pos, end - pos), -1});
+    pos = end + 1;
+  }
+  GcodeLine line;
+  TokenizeError err;
+  std::vector<int> open;  // owords indices of the open blocks
+  for (std::size_t i = 0; i < s.lines.size(); ++i) {
+    ProgramLine& pl = s.lines[i];
+    if (pl.text.size() > options.max_line_length || !starts_with_oword(pl.text)) continue;
+    const int line_no = static_cast<int>(i) + 1;
+    if (read_gcode_line(pl.text, nullptr, line, err) != TokenizeStatus::kOk) {
+      report(line_no, err.column, err.message);
+      continue;
+    }
+    if (line.oword.kind == OwordKind::kNone) continue;
+    OwordInfo info;
+    info.kind = line.oword.kind;
+    info.label = line.oword.label;
+    info.line = static_cast<int>(i);
+    info.column = line.oword.column;
+    const int index = static_cast<int>(s.owords.size());
+    pl.oword = index;
+    const std::string what = info.label + " " + to_string(info.kind);
+    auto top = [&]() -> OwordInfo* { return open.empty() ? nullptr : &s.owords[static_cast<std::size_t>(open.back())]; };
+    auto mismatch = [&](const char* opener) {
+      const OwordInfo* t = top();
+      report(line_no, info.column,
+             what + " without " + info.label + " " + opener +
+                 (t != nullptr ? " (the open block is " + t->label + " " + to_string(t->kind) + " at line " +
+                                     std::to_string(t->line + 1) + ")"
+                               : std::string()));
+    };
+    auto push_open = [&]() {
+      if (static_cast<int>(open.size()) >= options.max_nesting) {
+        report(line_no, info.column, what + ": blocks nested deeper than " + std::to_string(options.max_nesting));
+        return;
+      }
+      open.push_back(index);
+    };
+    s.owords.push_back(info);
+    OwordInfo& me = s.owords.back();
+    switch (info.kind) {
+      case OwordKind::kSub:
+        if (!open.empty()) {
+          const OwordInfo* t = top();
+          report(line_no, info.column, what + ": a subroutine must not be defined inside " + t->label + " " +
+                                           to_string(t->kind) + " (line " + std::to_string(t->line + 1) + ")");
+          break;
+        }
+        if (!s.subs.emplace(info.label, static_cast<int>(i)).second) {
+          report(line_no, info.column, what + ": " + info.label + " is defined twice (first at line " +
+                                           std::to_string(s.owords[static_cast<std::size_t>(s.lines[static_cast<std::size_t>(s.subs.find(info.label)->second)].oword)].line + 1) + ")");
+          break;
+        }
+        push_open();
+        break;
+      case OwordKind::kEndsub: {
+        OwordInfo* t = top();
+        if (t == nullptr || t->kind != OwordKind::kSub || t->label != info.label) {
+          mismatch("sub");
+          break;
+        }
+        t->end = static_cast<int>(i);
+        me.head = t->line;
+        open.pop_back();
+        break;
+      }
+      case OwordKind::kIf: case OwordKind::kDo: case OwordKind::kRepeat:
+        push_open();
+        break;
+      case OwordKind::kWhile: {
+        OwordInfo* t = top();
+        if (t != nullptr && t->kind == OwordKind::kDo && t->label == info.label) {
+          t->next = static_cast<int>(i);
+          t->end = static_cast<int>(i);
+          me.head = t->line;
+          me.end = static_cast<int>(i);
+          open.pop_back();
+        } else {
+          push_open();
+        }
+        break;
+      }
+      case OwordKind::kElseif: case OwordKind::kElse: case OwordKind::kEndif: {
+        OwordInfo* t = top();
+        if (t == nullptr || t->kind != OwordKind::kIf || t->label != info.label) {
+          mismatch("if");
+          break;
+        }
+        // Walk the branch chain to its last element.
+        OwordInfo* last = t;
+        while (last->next >= 0) last = &s.owords[static_cast<std::size_t>(s.lines[static_cast<std::size_t>(last->next)].oword)];
+        if (last->kind == OwordKind::kElse && info.kind != OwordKind::kEndif) {
+          report(line_no, info.column, what + " after " + info.label + " else (line " + std::to_string(last->line + 1) + ")");
+          break;
+        }
+        last->next = static_cast<int>(i);
+        me.head = t->line;
+        if (info.kind == OwordKind::kEndif) {
+          // Every branch learns the endif.
+          for (OwordInfo* b = t; b != &me; b = &s.owords[static_cast<std::size_t>(s.lines[static_cast<std::size_t>(b->next)].oword)]) {
+            b->end = static_cast<int>(i);
+          }
+          me.end = static_cast<int>(i);
+          open.pop_back();
+        }
+        break;
+      }
+      case OwordKind::kEndwhile: case OwordKind::kEndrepeat: {
+        const OwordKind opener = info.kind == OwordKind::kEndwhile ? OwordKind::kWhile : OwordKind::kRepeat;
+        OwordInfo* t = top();
+        if (t == nullptr || t->kind != opener || t->label != info.label) {
+          mismatch(to_string(opener));
+          break;
+        }
+        t->end = static_cast<int>(i);
+        me.head = t->line;
+        open.pop_back();
+        break;
+      }
+      case OwordKind::kBreak: case OwordKind::kContinue: case OwordKind::kReturn: {
+        bool found = false;
+        for (auto it = open.rbegin(); it != open.rend(); ++it) {
+          const OwordInfo& b = s.owords[static_cast<std::size_t>(*it)];
+          const bool match = info.kind == OwordKind::kReturn ? b.kind == OwordKind::kSub : is_loop(b.kind);
+          if (match && b.label == info.label) {
+            me.head = b.line;
+            found = true;
+            break;
+          }
+          if (b.kind == OwordKind::kSub) break;
+        }
+        if (!found) {
+          report(line_no, info.column,
+                 what + (info.kind == OwordKind::kReturn ? ": not inside subroutine " + info.label
+                                                         : ": not inside a loop " + info.label));
+        }
+        break;
+      }
+      case OwordKind::kCall: case OwordKind::kNone:
+        break;
+    }
+  }
+  for (int index : open) {
+    const OwordInfo& b = s.owords[static_cast<std::size_t>(index)];
+    const char* closer = b.kind == OwordKind::kSub ? "endsub" : b.kind == OwordKind::kIf ? "endif"
+                         : b.kind == OwordKind::kWhile ? "endwhile" : b.kind == OwordKind::kDo ? "while" : "endrepeat";
+    report(b.line + 1, b.column, b.label + " " + to_string(b.kind) + ": no matching " + b.label + " " + closer);
+  }
+}
+
+struct CallFrame {
+  std::string label;
+  int call_line = 0;                 // 1-based line of the call
+  int return_to = 0;                 // line index after the call
+  std::array<double, 30> saved{};    // #1..#30 of the caller
+  std::size_t loop_depth = 0;        // loops open in the caller
+};
+
+struct LoopState {
+  int head = 0;               // line index of while / do / repeat
+  std::size_t call_depth = 0;
+  long passes = 0;            // passes started
+  long remaining = 0;         // repeat: passes still to run
+};
+
 }  // namespace
+
+const char* work_offset_code(int system) {
+  static constexpr const char* kCodes[] = {"G53", "G54", "G55", "G56", "G57", "G58", "G59", "G59.1", "G59.2", "G59.3"};
+  return system >= 0 && system <= 9 ? kCodes[system] : "?";
+}
 
 std::vector<GcodeError> interpret_gcode(std::string_view text, std::string_view name,
                                         const CellModel& cell, const Pose& start, double start_tool,
@@ -526,30 +1071,257 @@ std::vector<GcodeError> interpret_gcode(std::string_view text, std::string_view 
   program = GcodeProgram{};
   program.name = std::string(name);
   Interpreter interp(name, cell, start, start_tool, options, program, errors);
-  std::vector<GcodeWord> words;
+  Structure s;
+  scan_structure(text, options, s, [&](int line, int column, std::string message) {
+    if (static_cast<int>(errors.size()) < options.max_errors) interp.error(line, column, std::move(message));
+  });
+  if (!errors.empty()) {
+    program.line_count = static_cast<int>(s.lines.size());
+    return errors;
+  }
+  GcodeLine line;
   TokenizeError token_error;
-  std::size_t pos = 0;
-  int line_no = 0;
-  while (pos < text.size() && !interp.ended()) {
-    std::size_t end = text.find('\n', pos);
-    if (end == std::string_view::npos) end = text.size();
-    const std::string_view line = text.substr(pos, end - pos);
-    pos = end + 1;
-    ++line_no;
-    if (line_no > options.max_lines) {
-      interp.error(line_no, 1, "program longer than " + std::to_string(options.max_lines) + " lines");
+  std::vector<CallFrame> calls;
+  std::vector<LoopState> loops;
+  const int n = static_cast<int>(s.lines.size());
+  int pc = 0;
+  int max_line = 0;
+  long executed = 0;
+  bool branch_jump = false;  // arrived at an elseif / else from a false condition
+  bool stopped = false;      // control-flow error: execution ends
+  auto context = [&]() {
+    // The innermost three calls, then how many more.
+    std::string c;
+    std::size_t listed = 0;
+    for (auto it = calls.rbegin(); it != calls.rend() && listed < 3; ++it, ++listed) {
+      c += (c.empty() ? " (in " : ", in ") + it->label + " called from line " + std::to_string(it->call_line);
+    }
+    if (calls.size() > listed) c += ", and " + std::to_string(calls.size() - listed) + " more calls";
+    return c.empty() ? c : c + ")";
+  };
+  auto fail = [&](int index, int column, std::string message) {
+    interp.error(index + 1, column, std::move(message));
+    stopped = true;
+  };
+  auto read_oword = [&](int index) -> bool {
+    if (read_gcode_line(s.lines[static_cast<std::size_t>(index)].text, &interp, line, token_error) != TokenizeStatus::kOk) {
+      fail(index, token_error.column, token_error.message);
+      return false;
+    }
+    return true;
+  };
+  auto info_at = [&](int index) -> const OwordInfo& {
+    return s.owords[static_cast<std::size_t>(s.lines[static_cast<std::size_t>(index)].oword)];
+  };
+  // A new pass of the innermost loop (its head `info`): counts it and refuses past the bound.
+  auto count_pass = [&](const OwordInfo& info) -> bool {
+    if (++loops.back().passes > options.max_loop_iterations) {
+      fail(info.line, info.column, info.label + " " + to_string(info.kind) + ": more than " +
+                                       std::to_string(options.max_loop_iterations) +
+                                       " iterations (a loop that does not end?)");
+      return false;
+    }
+    return true;
+  };
+  while (pc < n && !interp.ended() && !stopped) {
+    if (++executed > options.max_executed_lines) {
+      const int at = loops.empty() ? pc : loops.back().head;
+      const OwordInfo* info = loops.empty() ? nullptr : &info_at(at);
+      fail(at, info ? info->column : 1,
+           (info ? info->label + " " + to_string(info->kind) + ": " : std::string()) + "the program runs more than " +
+               std::to_string(options.max_executed_lines) + " lines (a loop that does not end?)");
       break;
     }
-    if (line.size() > options.max_line_length) {
-      interp.error(line_no, static_cast<int>(options.max_line_length) + 1,
-                   "line longer than " + std::to_string(options.max_line_length) + " characters");
-    } else if (tokenize_gcode_line(line, words, token_error) != TokenizeStatus::kOk) {
-      interp.error(line_no, token_error.column, token_error.message);
-    } else if (!words.empty()) {
-      (void)interp.line(line_no, words);
+    if (interp.step_count() > options.max_steps) {
+      fail(pc, 1, "the program produces more than " + std::to_string(options.max_steps) + " steps");
+      break;
+    }
+    max_line = std::max(max_line, pc + 1);
+    const ProgramLine& pl = s.lines[static_cast<std::size_t>(pc)];
+    const int line_no = pc + 1;
+    if (pl.oword < 0) {
+      branch_jump = false;
+      if (pl.text.size() > options.max_line_length) {
+        interp.error(line_no, static_cast<int>(options.max_line_length) + 1,
+                     "line longer than " + std::to_string(options.max_line_length) + " characters");
+      } else if (read_gcode_line(pl.text, &interp, line, token_error) != TokenizeStatus::kOk) {
+        interp.error(line_no, token_error.column, token_error.message);
+      } else {
+        for (const GcodeAssignment& a : line.assignments) {
+          if (a.index > 0) {
+            interp.parameters().set(a.index, a.value);
+          } else {
+            interp.parameters().set_named(a.name, a.value);
+          }
+        }
+        if (!line.words.empty()) (void)interp.line(line_no, line.words);
+      }
+      if (static_cast<int>(errors.size()) >= options.max_errors) break;
+      ++pc;
+      continue;
+    }
+    const OwordInfo& info = info_at(pc);
+    const bool from_branch = branch_jump;
+    branch_jump = false;
+    const std::string what = info.label + " " + to_string(info.kind);
+    switch (info.kind) {
+      case OwordKind::kSub:
+        pc = info.end + 1;  // definitions are skipped where they stand
+        break;
+      case OwordKind::kEndsub: case OwordKind::kReturn: {
+        if (calls.empty()) {  // cannot happen: the structure scan puts them inside a sub
+          fail(pc, info.column, what + ": not inside a called subroutine");
+          break;
+        }
+        if (!read_oword(pc)) break;
+        interp.parameters().set_named("_value", line.oword.has_value ? line.oword.value : 0.0);
+        interp.parameters().set_named("_value_returned", line.oword.has_value ? 1.0 : 0.0);
+        CallFrame& f = calls.back();
+        for (int k = 0; k < 30; ++k) interp.parameters().set(k + 1, f.saved[static_cast<std::size_t>(k)]);
+        interp.parameters().pop_scope();
+        loops.resize(f.loop_depth);
+        pc = f.return_to;
+        calls.pop_back();
+        interp.set_context(context());
+        break;
+      }
+      case OwordKind::kCall: {
+        if (!read_oword(pc)) break;
+        const auto it = s.subs.find(info.label);
+        if (it == s.subs.end()) {
+          fail(pc, info.column, what + ": no subroutine " + info.label +
+                                    " in the program (subroutine files are not supported)");
+          break;
+        }
+        if (static_cast<int>(calls.size()) >= options.max_call_depth) {
+          fail(pc, info.column, what + ": calls nested deeper than " + std::to_string(options.max_call_depth) +
+                                    " (a recursion that does not end?)");
+          break;
+        }
+        CallFrame f;
+        f.label = info.label;
+        f.call_line = line_no;
+        f.return_to = pc + 1;
+        f.loop_depth = loops.size();
+        for (int k = 0; k < 30; ++k) {
+          f.saved[static_cast<std::size_t>(k)] = interp.parameters().get(k + 1);
+          const auto& args = line.oword.arguments;
+          interp.parameters().set(k + 1, k < static_cast<int>(args.size()) ? args[static_cast<std::size_t>(k)] : 0.0);
+        }
+        interp.parameters().push_scope();
+        calls.push_back(std::move(f));
+        interp.set_context(context());
+        pc = it->second + 1;
+        break;
+      }
+      case OwordKind::kIf: case OwordKind::kElseif: {
+        if (info.kind == OwordKind::kElseif && !from_branch) {
+          pc = info.end;  // the previous branch ran: to the endif
+          break;
+        }
+        if (!read_oword(pc)) break;
+        if (line.oword.value != 0.0) {
+          ++pc;
+        } else {
+          pc = info.next;
+          branch_jump = true;
+        }
+        break;
+      }
+      case OwordKind::kElse:
+        pc = from_branch ? pc + 1 : info.end;
+        break;
+      case OwordKind::kEndif:
+        ++pc;
+        break;
+      case OwordKind::kWhile: {
+        if (info.head >= 0) {  // the end of a do-while
+          if (!read_oword(pc)) break;
+          if (line.oword.value != 0.0) {
+            if (!count_pass(info_at(info.head))) break;
+            pc = info.head + 1;
+          } else {
+            loops.pop_back();
+            ++pc;
+          }
+          break;
+        }
+        if (loops.empty() || loops.back().head != pc || loops.back().call_depth != calls.size()) {
+          loops.push_back({pc, calls.size(), 0, 0});
+        }
+        if (!read_oword(pc)) break;
+        if (line.oword.value != 0.0) {
+          if (!count_pass(info)) break;
+          ++pc;
+        } else {
+          loops.pop_back();
+          pc = info.end + 1;
+        }
+        break;
+      }
+      case OwordKind::kEndwhile:
+        pc = info.head;
+        break;
+      case OwordKind::kDo:
+        loops.push_back({pc, calls.size(), 1, 0});
+        ++pc;
+        break;
+      case OwordKind::kRepeat: {
+        if (!read_oword(pc)) break;
+        const double v = line.oword.value;
+        const double r = std::round(v);
+        if (!(std::abs(v - r) <= 1e-4) || r < 0.0) {
+          fail(pc, info.column, what + ": count " + fmt(v) + " is not a non-negative integer");
+          break;
+        }
+        if (r > static_cast<double>(options.max_loop_iterations)) {
+          fail(pc, info.column, what + ": " + fmt(r, 12) + " iterations exceed the limit of " +
+                                    std::to_string(options.max_loop_iterations));
+          break;
+        }
+        if (r == 0.0) {
+          pc = info.end + 1;
+          break;
+        }
+        loops.push_back({pc, calls.size(), 1, static_cast<long>(r)});
+        ++pc;
+        break;
+      }
+      case OwordKind::kEndrepeat: {
+        LoopState& l = loops.back();
+        if (--l.remaining > 0) {
+          if (!count_pass(info_at(info.head))) break;
+          pc = info.head + 1;
+        } else {
+          loops.pop_back();
+          ++pc;
+        }
+        break;
+      }
+      case OwordKind::kBreak: case OwordKind::kContinue: {
+        while (!loops.empty() && loops.back().head != info.head) loops.pop_back();
+        const OwordInfo& loop = info_at(info.head);
+        if (info.kind == OwordKind::kBreak) {
+          if (!loops.empty()) loops.pop_back();
+          pc = loop.end + 1;
+        } else {
+          // while: back to its test (a new pass); do / repeat: to their closing line.
+          pc = loop.kind == OwordKind::kWhile ? loop.line : loop.end;
+        }
+        break;
+      }
+      case OwordKind::kNone:
+        ++pc;
+        break;
     }
     if (static_cast<int>(errors.size()) >= options.max_errors) break;
   }
+  if (!stopped && !interp.ended() && s.truncated && static_cast<int>(errors.size()) < options.max_errors) {
+    interp.set_context("");
+    interp.error(options.max_lines + 1, 1, "program longer than " + std::to_string(options.max_lines) + " lines");
+    max_line = options.max_lines + 1;
+  }
+  const int line_no = max_line;
   program.line_count = line_no;
   if (errors.empty()) {
     bool any = false;

@@ -82,6 +82,7 @@ LoadedProgram load_gcode_program(std::string_view text, std::string_view name,
   auto trajectory = std::make_shared<Trajectory>();
   trajectory->name = std::string(name);
   trajectory->line_count = program.line_count;
+  trajectory->work_frames = program.frames;
   const PlanReport report = plan_motion(program.steps, start, options.start_tool, IoState{}, *trajectory);
   if (report.status != PlanStatus::kOk) {
     const StepSource& src = program.sources[static_cast<std::size_t>(std::max(report.failing_step, 0))];

@@ -64,6 +64,7 @@ void Trajectory::sample_piece(int index, double t, TrajectorySample& out) const 
       out.tool_axis_speed = 0.0;
       out.path_speed = 0.0;
       out.line = 0;
+      out.frame = -1;
       return;
     }
     element = piece.element_begin - 1;
@@ -101,6 +102,7 @@ void Trajectory::sample_piece(int index, double t, TrajectorySample& out) const 
   }
   const PathSegment& segment = segments[static_cast<std::size_t>(seg)];
   out.line = segment.line;
+  out.frame = segment.frame;
   if (segment.marks_end > segment.marks_begin) {
     // The segment's own parameter: interior elements from their start, blends across the corner.
     double s_seg = el.segment_begin + local;

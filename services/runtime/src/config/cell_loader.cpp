@@ -71,6 +71,7 @@ class CellBuilder {
     read_peripherals();
     read_stops();
     read_simulation_and_hmi();
+    read_work_offsets();
     check_.throw_if_failed();
     check_consistency();
     check_.throw_if_failed();
@@ -777,6 +778,38 @@ class CellBuilder {
   }
 
   // ---------------------------------------------------------------------------------------------
+  // ---------------------------------------------------------------------------------------------
+  void read_work_offsets() {
+    static constexpr std::array<std::string_view, 9> kSystems = {
+        "G54", "G55", "G56", "G57", "G58", "G59", "G59.1", "G59.2", "G59.3"};
+    std::set<int> systems;
+    std::set<std::string> pieces;
+    for (int i = 0; i < file_.work_offsets_size(); ++i) {
+      const auto& m = file_.work_offsets(i);
+      const auto scope = check_.enter("work_offsets", i);
+      WorkOffset w;
+      const std::string system = check_.text("system", m.has_system(), m.system());
+      w.system = 0;
+      for (std::size_t k = 0; k < kSystems.size(); ++k) {
+        if (system == kSystems[k]) w.system = static_cast<int>(k) + 1;
+      }
+      if (!system.empty() && w.system == 0) {
+        check_.expected("system", "\"" + system + "\"",
+                        "one of G54 G55 G56 G57 G58 G59 G59.1 G59.2 G59.3");
+      } else if (w.system != 0 && !systems.insert(w.system).second) {
+        check_.fail("system", " = \"" + system + "\" is used by another work offset, expected unique systems");
+      }
+      w.work_piece = check_.text("work_piece", m.has_work_piece(), m.work_piece());
+      if (!w.work_piece.empty() && !pieces.insert(w.work_piece).second) {
+        check_.fail("work_piece", " = \"" + w.work_piece + "\" is used by another work offset, expected unique work pieces");
+      }
+      w.origin = check_.vector("origin_m", m.has_origin_m(), m.origin_m());
+      w.rotation = check_.number("rotation_deg", m.has_rotation_deg(), m.rotation_deg(),
+                                 Range::closed(-360, 360)) * kDegree;
+      cell_.work_offsets.push_back(w);
+    }
+  }
+
   void read_simulation_and_hmi() {
     if (check_.require("simulation", file_.has_simulation())) {
       const auto& m = file_.simulation();
@@ -827,6 +860,17 @@ class CellBuilder {
   // ---------------------------------------------------------------------------------------------
   // Phase 2: fields against each other (every field is present and valid here).
   void check_consistency() {
+    // Work offset origins inside the workspace box (a program's zero is a place P can reach).
+    const auto& box = cell_.workspace;
+    for (std::size_t i = 0; i < cell_.work_offsets.size(); ++i) {
+      const Vec3& o = cell_.work_offsets[i].origin;
+      if ((o.array() < box.min.array()).any() || (o.array() > box.max.array()).any()) {
+        check_.fail("work_offsets[" + std::to_string(i) + "].origin_m",
+                    " = " + format_vector(o) + " (" + cell_.work_offsets[i].work_piece +
+                        ") is outside the workspace box " + format_vector(box.min) + " .. " +
+                        format_vector(box.max) + " m, expected inside");
+      }
+    }
     check_geometry();
     check_limits();
     check_architecture();

@@ -217,6 +217,15 @@ struct HmiSettings {
   CameraSettings camera;
 };
 
+// A work coordinate system of a work piece (G54..G59.3, docs/gcode.md): a point p of the work
+// piece is at origin + Rz(rotation) p in F_b.
+struct WorkOffset {
+  int system = 1;               // 1..9 = G54 G55 G56 G57 G58 G59 G59.1 G59.2 G59.3
+  std::string work_piece;       // what it locates, e.g. "pane 1", "stand 1"
+  Vec3 origin = Vec3::Zero();   // [m] F_b
+  double rotation = 0.0;        // [rad] about z of F_b
+};
+
 // The full cell: geometry, cables, drives, platform, limits, control, stops and peripherals.
 struct CellModel {
   std::string name;
@@ -251,6 +260,7 @@ struct CellModel {
   std::vector<int> magnet_outputs;     // digital output index of each magnet (M62-M65 P)
   WaterJet water_jet;
   ToolAxis tool_axis;
+  std::vector<WorkOffset> work_offsets;  // by system; systems not listed: origin 0, rotation 0
 
   StopSettings stop;
   SimulationSettings simulation;

@@ -64,6 +64,8 @@ struct PathSegment {
   // the line of each chord along it; an empty range: `line` throughout.
   int marks_begin = 0;
   int marks_end = 0;
+  // Work coordinate frame of the program line (Trajectory::work_frames), -1 = none.
+  int frame = -1;
 
   // Evaluates every derivative at s in [0, length] (clamped).
   void evaluate(double s, PathPoint& out) const;

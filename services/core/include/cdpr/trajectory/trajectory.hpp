@@ -71,7 +71,17 @@ struct TrajectorySample {
   double tool_axis_speed = 0.0;           // [m/s]
   double path_speed = 0.0;                // [m/s] ds/dt
   int line = 0;                           // program line of the motion (0 = none)
+  int frame = -1;                         // Trajectory::work_frames index of the motion, -1 none
   IoState io;                             // outputs in force at this time
+};
+
+// The work coordinate frame a program moved in (docs/gcode.md, work offsets): a point p of the
+// program (metres) is at origin + Rz(rotation) (p + shift) in F_b.
+struct WorkFrame {
+  int system = 1;                // 1..9 = G54 G55 G56 G57 G58 G59 G59.1 G59.2 G59.3; 0 = G53
+  Vec3 origin = Vec3::Zero();    // [m] the G54..G59.3 origin in F_b
+  double rotation = 0.0;         // [rad] about z of F_b
+  Vec3 shift = Vec3::Zero();     // [m] the G92 offset, program axes
 };
 
 // Where a program line begins along a segment fitted from several lines (arc_fit.hpp).
@@ -92,6 +102,7 @@ class Trajectory {
   std::vector<TrajectoryEvent> events;  // sorted by time
   std::vector<LineMark> line_marks;     // per segment [marks_begin, marks_end), sorted by s
   int line_count = 0;                   // lines of the source program
+  std::vector<WorkFrame> work_frames;   // PathSegment::frame indexes it
 
   [[nodiscard]] double duration() const { return pieces.empty() ? 0.0 : pieces.back().t0 + pieces.back().duration; }
   [[nodiscard]] bool empty() const { return pieces.empty(); }
