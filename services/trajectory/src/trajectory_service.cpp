@@ -476,7 +476,12 @@ void TrajectoryService::Impl::set_work_frame(int frame) {
   status_frame = frame;
   status_frame_of = running.get();
   const bool have = running && frame >= 0 && frame < static_cast<int>(running->work_frames.size());
-  const WorkFrame f = have ? running->work_frames[static_cast<std::size_t>(frame)] : WorkFrame{0, {}, 0.0, {}};
+  WorkFrame f;
+  if (have) {
+    f = running->work_frames[static_cast<std::size_t>(frame)];
+  } else {
+    f.system = 0;
+  }
   status.work_offset = have ? f.system : -1;
   const double c = std::cos(f.rotation), s = std::sin(f.rotation);
   const Vec3 zero = f.origin + Vec3(c * f.shift.x() - s * f.shift.y(), s * f.shift.x() + c * f.shift.y(), f.shift.z());
