@@ -5,7 +5,8 @@
 # by tests/deploy/compose_test.py (ctest deploy.compose_*). Change the launcher's plan and this file together.
 #
 #   CELL=romp docker compose -f deploy/compose.yaml up --build      (CELL = romp | rowc, default romp)
-#   HMI: http://localhost:8765/  (operator tokens: the secret file below, "role name token" lines)
+#   HMI: https://localhost:8765/  (TLS: the gateway_tls_* secrets below; operator tokens: the secret
+#   file below, "role name token" lines, mode 0600)
 #
 # DDS: Cyclone DDS with unicast peers named after the services (deploy/cyclonedds/compose.xml,
 # Docker's DNS resolves them), partition = the cell name, domain 0.
@@ -94,11 +95,21 @@ services:
     command: [cdpr-gateway, --cell, /etc/cdpr/cell.textproto, --domain, "0", --partition, "${CELL:-romp}",
               --log-level, info, --port, "8765", --hmi-dir, /opt/cdpr/share/cdpr/hmi,
               --calibration-out, /var/lib/cdpr/run/calibration.textproto,
+              --audit-log, /var/lib/cdpr/run/audit.jsonl,
               --tokens, /run/secrets/gateway_tokens]
+    # HTTPS/WSS on every interface of the container (the published port): the certificate and key
+    # are secrets (deploy/security/make-certs.sh OUT_DIR writes gateway-tls/{cert,key}.pem).
+    environment:
+      CYCLONEDDS_URI: file:///etc/cdpr/cyclonedds/compose.xml
+      CDPR_GATEWAY_BIND: 0.0.0.0
+      CDPR_GATEWAY_TLS_CERT: /run/secrets/gateway_tls_cert
+      CDPR_GATEWAY_TLS_KEY: /run/secrets/gateway_tls_key
     ports:
       - "${CDPR_GATEWAY_PORT:-8765}:8765"
     secrets:
       - gateway_tokens
+      - gateway_tls_cert
+      - gateway_tls_key
     healthcheck:
       <<: *health
       test: [CMD, cdpr, service-status, gateway, --domain, "0", --partition, "${CELL:-romp}", --timeout, "3"]
@@ -107,6 +118,11 @@ secrets:
   # "role name token" per line, e.g. `operator operator <random hex>` (as deploy/run writes them).
   gateway_tokens:
     file: ${CDPR_GATEWAY_TOKENS:-./secrets/gateway.tokens}
+  # The gateway's TLS certificate chain and key (PEM), e.g. from deploy/security/make-certs.sh.
+  gateway_tls_cert:
+    file: ${CDPR_GATEWAY_TLS_CERT:-./security-out/gateway-tls/cert.pem}
+  gateway_tls_key:
+    file: ${CDPR_GATEWAY_TLS_KEY:-./security-out/gateway-tls/key.pem}
 
 volumes:
   cdpr-run:

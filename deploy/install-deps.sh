@@ -10,7 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   cyclonedds-dev cyclonedds-tools
-  libboost-dev
+  libboost-dev libssl-dev
   libpng-dev
   openssl iproute2 procps
   clang libclang-rt-14-dev

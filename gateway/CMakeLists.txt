@@ -1,8 +1,10 @@
 # cdpr-gateway: HTTP for the HMI files and the Foxglove WebSocket protocol with Protobuf channels.
 # The cell side plugs in behind cdpr::gateway::CellBridge (include/cdpr/gateway/cell_bridge.hpp).
+# HTTPS / WSS: Boost.Beast's SSL streams over OpenSSL (Debian libssl-dev).
+find_package(OpenSSL REQUIRED)
 cdpr_library(gateway SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/src INCLUDE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/include
              DEPS cdpr::proto spdlog::spdlog Threads::Threads
-             PRIVATE_DEPS Boost::headers nlohmann_json::nlohmann_json CLI11::CLI11)
+             PRIVATE_DEPS Boost::headers nlohmann_json::nlohmann_json CLI11::CLI11 OpenSSL::SSL OpenSSL::Crypto)
 # Beast's string_view is std::string_view everywhere the gateway (and its tests) use Beast.
 target_compile_definitions(cdpr_gateway PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW)
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Creates the DDS Security material of a cell deployment (test / lab grade: keys unencrypted).
 #
-# Usage: deploy/security/make-certs.sh OUT_DIR
+# Usage: deploy/security/make-certs.sh [--gateway-tls-only] OUT_DIR
+#   --gateway-tls-only   only the gateway's HTTPS/WSS material (section 4), no DDS identities
 #
 # Writes into OUT_DIR:
 #   identity_ca.pem, identity_ca_key.pem         identity CA (self-signed, EC P-256)
@@ -12,6 +13,12 @@
 #   <name>/permissions.xml, permissions.p7s       its permissions (permissions.xml.in), signed
 #   <name>.xml                                    its Cyclone DDS <Security> section
 #   env/<name>.env                                CYCLONEDDS_URI=<network xml>,file://OUT/<name>.xml
+#   tls_ca.pem, tls_ca_key.pem                    CA of the gateway's HTTPS/WSS (browsers and panel
+#                                                 PCs trust tls_ca.pem)
+#   gateway-tls/cert.pem, key.pem                 the gateway's server certificate (--tls-cert, --tls-key),
+#                                                 subjectAltName = CDPR_GATEWAY_TLS_NAMES
+#   gateway-tls/clients/<name>/cert.pem, key.pem  client certificates of fixed panel PCs
+#                                                 (cdpr-gateway --tls-client-ca OUT_DIR/tls_ca.pem)
 #
 # Environment:
 #   CDPR_SECURITY_PARTITIONS  DDS partitions the identities may use, space separated, fnmatch
@@ -21,13 +28,21 @@
 #   CDPR_SECURITY_NETWORK_XML network configuration put first in env/<name>.env (default: the
 #                             checked-in deploy/cyclonedds/local.xml)
 #   CDPR_SECURITY_DAYS        validity of certificates and permissions (default 3650)
+#   CDPR_GATEWAY_TLS_NAMES    DNS names and IP addresses of the gateway, space separated
+#                             (default "localhost 127.0.0.1 ::1 gateway")
+#   CDPR_GATEWAY_TLS_CLIENTS  names of the panel PC client certificates (default "panel")
 #
 # A service picks it up through CYCLONEDDS_URI (services/runtime domain_config.hpp), e.g.
 #   CYCLONEDDS_URI=file://$PWD/deploy/cyclonedds/local.xml,file://OUT_DIR/sim.xml cdpr-sim ...
 set -euo pipefail
 
+tls_only=0
+if [[ "${1:-}" == "--gateway-tls-only" ]]; then
+  tls_only=1
+  shift
+fi
 if [[ $# -ne 1 || "$1" == -* ]]; then
-  echo "usage: $0 OUT_DIR" >&2
+  echo "usage: $0 [--gateway-tls-only] OUT_DIR" >&2
   exit 2
 fi
 command -v openssl >/dev/null || { echo "make-certs: openssl not found (deploy/install-deps.sh)" >&2; exit 3; }
@@ -63,6 +78,51 @@ xml_list() {  # tag indent items...
   local item
   for item in "$@"; do printf '%s<%s>%s</%s>\n' "$indent" "$tag" "$item" "$tag"; done
 }
+
+# 4. The gateway's HTTPS/WSS: its own CA, a server certificate for the names it is reached by, and
+#    client certificates for panel PCs. TLS 1.2+ with EC P-256 keys (every current browser).
+make_gateway_tls() {
+  local names=${CDPR_GATEWAY_TLS_NAMES:-localhost 127.0.0.1 ::1 gateway}
+  local clients=${CDPR_GATEWAY_TLS_CLIENTS:-panel}
+  if [[ ! -f "$out/tls_ca.pem" ]]; then
+    new_ca tls_ca "/C=DE/O=CDPR Cell/OU=Deployment/CN=CDPR Gateway TLS CA"
+  fi
+  local dir="$out/gateway-tls" san="" name first=""
+  mkdir -p "$dir/clients"
+  for name in $names; do
+    [[ -z "$first" ]] && first=$name
+    if [[ "$name" =~ ^[0-9.]+$ || "$name" == *:* ]]; then san+="${san:+,}IP:$name"; else san+="${san:+,}DNS:$name"; fi
+  done
+  if [[ ! -f "$dir/cert.pem" ]]; then
+    new_key "$dir/key.pem"
+    quiet openssl req -new -key "$dir/key.pem" -out "$dir/cert.csr" -subj "/C=DE/O=CDPR Cell/OU=Gateway/CN=$first"
+    printf 'subjectAltName=%s\nbasicConstraints=critical,CA:FALSE\nkeyUsage=critical,digitalSignature\nextendedKeyUsage=serverAuth\n' \
+      "$san" >"$dir/cert.ext"
+    quiet openssl x509 -req -in "$dir/cert.csr" -CA "$out/tls_ca.pem" -CAkey "$out/tls_ca_key.pem" \
+      -CAcreateserial -days "$days" -extfile "$dir/cert.ext" -out "$dir/cert.pem"
+    rm -f "$dir/cert.csr" "$dir/cert.ext"
+  fi
+  for name in $clients; do
+    local client="$dir/clients/$name"
+    mkdir -p "$client"
+    [[ -f "$client/cert.pem" ]] && continue
+    new_key "$client/key.pem"
+    quiet openssl req -new -key "$client/key.pem" -out "$client/cert.csr" -subj "/C=DE/O=CDPR Cell/OU=Panels/CN=$name"
+    printf 'basicConstraints=critical,CA:FALSE\nkeyUsage=critical,digitalSignature\nextendedKeyUsage=clientAuth\n' \
+      >"$client/cert.ext"
+    quiet openssl x509 -req -in "$client/cert.csr" -CA "$out/tls_ca.pem" -CAkey "$out/tls_ca_key.pem" \
+      -CAcreateserial -days "$days" -extfile "$client/cert.ext" -out "$client/cert.pem"
+    rm -f "$client/cert.csr" "$client/cert.ext"
+  done
+  log "gateway TLS: $dir/cert.pem for $names; clients: $clients (CA $out/tls_ca.pem)"
+}
+
+if ((tls_only)); then
+  make_gateway_tls
+  rm -f "$out/.openssl.err" "$out"/*.srl
+  chmod -R go-w "$out"
+  exit 0
+fi
 
 # 1. The two CAs (kept if present: re-running adds identities without invalidating the others).
 if [[ ! -f "$out/identity_ca.pem" ]]; then
@@ -121,6 +181,7 @@ while IFS= read -r line; do
   echo "CYCLONEDDS_URI=file://$network_xml,file://$seen_dir/$name.xml" >"$out/env/$name.env"
   count=$((count + 1))
 done <"$here/writers.txt"
+make_gateway_tls
 rm -f "$out/.openssl.err" "$out"/*.srl
 chmod -R go-w "$out"
 log "$count identities in $out (partitions: $partitions)"

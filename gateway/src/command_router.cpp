@@ -19,11 +19,49 @@ std::string refusal_text(const CommandResult& result) {
 
 } // namespace
 
-CommandRouter::CommandRouter(CellBridge& bridge, std::chrono::milliseconds lease_timeout, CommandLimits limits)
-    : bridge_(bridge), limits_(limits), lease_(lease_timeout) {}
+CommandRouter::CommandRouter(CellBridge& bridge, std::chrono::milliseconds lease_timeout, CommandLimits limits,
+                             AuditLog* audit)
+    : bridge_(bridge), limits_(limits), audit_(audit), lease_(lease_timeout) {}
+
+void CommandRouter::audit(const CommandIssuer& issuer, std::string command, const Outcome& outcome,
+                          std::string detail) const {
+  if (audit_ == nullptr) {
+    return;
+  }
+  AuditRecord record;
+  record.command = std::move(command);
+  record.answer = outcome.forwarded ? "accepted" : "refused";
+  record.reason = outcome.refusal;
+  record.detail = std::move(detail);
+  record.role = issuer.identity.authenticated ? std::string(to_string(issuer.identity.role)) : std::string();
+  record.name = issuer.identity.name;
+  record.address = issuer.address;
+  record.session_id = issuer.session_id;
+  audit_->record(record);
+}
 
 CommandRouter::Outcome CommandRouter::route(const CommandIssuer& issuer, OperatorCommandPayload payload,
                                             Clock::time_point now) {
+  std::string name = audit_command_name(payload);
+  std::string detail = audit_command_detail(payload);
+  const bool teleop = std::holds_alternative<hmi::TeleopInput>(payload);
+  const bool dead_man = teleop && std::get<hmi::TeleopInput>(payload).dead_man();
+  Outcome outcome = route_unaudited(issuer, std::move(payload), now);
+  if (teleop && !outcome.forwarded && !dead_man && !lease_held_by(issuer.session_id)) {
+    return outcome; // a released stick without the lease: nothing was asked of the cell
+  }
+  if (teleop && outcome.forwarded) {
+    if (!outcome.lease_changed) {
+      return outcome; // the stream of a held lease: only its start and end are audited
+    }
+    name = dead_man ? "teleop.lease_taken" : "teleop.lease_released";
+  }
+  audit(issuer, std::move(name), outcome, std::move(detail));
+  return outcome;
+}
+
+CommandRouter::Outcome CommandRouter::route_unaudited(const CommandIssuer& issuer, OperatorCommandPayload payload,
+                                                      Clock::time_point now) {
   if (auto refusal = authorization_refusal(issuer.identity, payload)) {
     return {false, std::move(*refusal), false};
   }
@@ -60,6 +98,9 @@ CommandRouter::Outcome CommandRouter::route_teleop(const CommandIssuer& issuer, 
     break;
   }
   const bool lease_changed = decision != TeleopLease::Decision::renewed;
+  if (decision == TeleopLease::Decision::acquired) {
+    lease_issuer_ = issuer;
+  }
   last_teleop_seq_ = input.seq();
   const CommandResult result = bridge_.submit(OperatorCommand{issuer, std::move(input)});
   if (result.status != CommandStatus::accepted) {
@@ -99,6 +140,7 @@ bool CommandRouter::on_session_closed(const CommandIssuer& issuer) {
   }
   spdlog::info("teleop lease released: '{}' disconnected (session {})", issuer.identity.name, issuer.session_id);
   forward_stop(issuer.session_id, issuer.identity.name);
+  audit(issuer, "teleop.lease_released", Outcome{true, {}, true}, "disconnected");
   return true;
 }
 
@@ -111,7 +153,15 @@ bool CommandRouter::expire_stale_lease(Clock::time_point now) {
   spdlog::warn("teleop lease released: no input from '{}' for more than {} ms", former->name,
                lease_.timeout().count());
   forward_stop(former->session_id, former->name);
+  audit(lease_issuer_.value_or(CommandIssuer{former->session_id, Identity{Role::operator_, former->name, true}, {}}),
+        "teleop.lease_released", Outcome{true, {}, true},
+        "no input for more than " + std::to_string(lease_.timeout().count()) + " ms");
   return true;
+}
+
+bool CommandRouter::lease_held_by(std::uint64_t session_id) const {
+  const std::lock_guard lock(mutex_);
+  return lease_.holder() && lease_.holder()->session_id == session_id;
 }
 
 CommandRouter::LeaseView CommandRouter::lease() const {

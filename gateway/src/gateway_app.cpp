@@ -15,10 +15,24 @@ namespace cdpr::gateway {
 namespace {
 
 std::atomic<bool> stop_requested{false};
+std::atomic<bool> reload_requested{false};
 
 extern "C" void request_stop(int /*signal*/) { stop_requested.store(true); }
+extern "C" void request_reload(int /*signal*/) { reload_requested.store(true); }
 
 constexpr const char* tokens_environment_variable = "CDPR_GATEWAY_TOKENS";
+
+// The token file and $CDPR_GATEWAY_TOKENS, merged; throws naming the source of a problem.
+TokenStore load_tokens(const std::string& tokens_file) {
+  TokenStore tokens;
+  if (!tokens_file.empty()) {
+    tokens.merge(TokenStore::load_file(tokens_file));
+  }
+  if (const char* environment = std::getenv(tokens_environment_variable)) {
+    tokens.merge(TokenStore::parse(environment, std::string("$") + tokens_environment_variable));
+  }
+  return tokens;
+}
 
 } // namespace
 
@@ -34,7 +48,42 @@ int run_gateway_app(int argc, char** argv, const GatewayAppHooks& hooks) {
   std::string tokens_file;
   std::string log_level = "info";
   unsigned lease_timeout_ms = static_cast<unsigned>(options.teleop_lease_timeout.count());
-  app.add_option("--bind", options.bind_address, "IP address to listen on")->capture_default_str();
+  std::string tls_cert;
+  std::string tls_key;
+  std::string tls_client_ca;
+  unsigned session_minutes = static_cast<unsigned>(options.session_lifetime.count() / 60);
+  std::string audit_log;
+  double audit_max_mb = 16.0;
+  std::size_t audit_files = 8;
+  app.add_option("--bind", options.bind_address, "IP address to listen on")
+      ->envname("CDPR_GATEWAY_BIND")
+      ->capture_default_str();
+  app.add_option("--tls-cert", tls_cert, "TLS certificate chain (PEM): serve HTTPS and WSS")
+      ->envname("CDPR_GATEWAY_TLS_CERT")
+      ->check(CLI::ExistingFile);
+  app.add_option("--tls-key", tls_key, "TLS private key (PEM) of --tls-cert")
+      ->envname("CDPR_GATEWAY_TLS_KEY")
+      ->check(CLI::ExistingFile);
+  app.add_option("--tls-client-ca", tls_client_ca, "require client certificates signed by this CA (PEM)")
+      ->envname("CDPR_GATEWAY_TLS_CLIENT_CA")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--allow-plaintext", options.allow_plaintext,
+               "serve plain HTTP/WebSocket on an address other than loopback (a trusted network only)");
+  app.add_option("--allowed-origin", options.allowed_origins,
+                 "a further browser origin (scheme://host[:port]) allowed to log in and open the WebSocket")
+      ->envname("CDPR_GATEWAY_ALLOWED_ORIGINS")
+      ->delimiter(',');
+  app.add_option("--session-lifetime-min", session_minutes, "login session (cookie) lifetime [min]")
+      ->check(CLI::Range(1U, 7U * 24U * 60U))
+      ->capture_default_str();
+  app.add_option("--audit-log", audit_log, "append-only JSON-lines audit trail of commands and refusals")
+      ->envname("CDPR_GATEWAY_AUDIT_LOG");
+  app.add_option("--audit-log-max-mb", audit_max_mb, "rotate the audit trail past this size [MiB]")
+      ->check(CLI::Range(0.01, 1024.0))
+      ->capture_default_str();
+  app.add_option("--audit-log-files", audit_files, "rotated audit files kept")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
   app.add_option("--port", options.port, "TCP port for HTTP and WebSocket (0: any free port)")
       ->capture_default_str();
   app.add_option("--hmi-dir", hmi_dir, "directory of the built HMI, served over HTTP")->check(CLI::ExistingDirectory);
@@ -62,15 +111,19 @@ int run_gateway_app(int argc, char** argv, const GatewayAppHooks& hooks) {
   if (!hmi_dir.empty()) {
     options.hmi_dir = hmi_dir;
   }
+  if (!tls_cert.empty() || !tls_key.empty() || !tls_client_ca.empty()) {
+    options.tls = TlsOptions{tls_cert, tls_key, std::nullopt};
+    if (!tls_client_ca.empty()) {
+      options.tls->client_ca = tls_client_ca;
+    }
+  }
+  options.session_lifetime = std::chrono::seconds(60LL * session_minutes);
+  if (!audit_log.empty()) {
+    options.audit = AuditOptions{audit_log, static_cast<std::size_t>(audit_max_mb * 1024.0 * 1024.0), audit_files};
+  }
 
   try {
-    TokenStore tokens;
-    if (!tokens_file.empty()) {
-      tokens.merge(TokenStore::load_file(tokens_file));
-    }
-    if (const char* environment = std::getenv(tokens_environment_variable)) {
-      tokens.merge(TokenStore::parse(environment, std::string("$") + tokens_environment_variable));
-    }
+    TokenStore tokens = load_tokens(tokens_file);
     if (tokens.empty() && !options.allow_anonymous_viewers) {
       spdlog::warn("no tokens and anonymous viewers refused: every WebSocket client will be refused");
     }
@@ -80,9 +133,17 @@ int run_gateway_app(int argc, char** argv, const GatewayAppHooks& hooks) {
     GatewayServer server(options, std::move(tokens), *bridge);
     std::signal(SIGINT, request_stop);
     std::signal(SIGTERM, request_stop);
+    std::signal(SIGHUP, request_reload);
     server.start();
     while (!stop_requested.load()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      if (reload_requested.exchange(false)) {
+        try {
+          server.reload_tokens(load_tokens(tokens_file));
+        } catch (const std::exception& error) {
+          spdlog::error("gateway: token reload refused, the previous tokens stay: {}", error.what());
+        }
+      }
     }
     spdlog::info("gateway: stop requested");
     server.stop();

@@ -1,5 +1,7 @@
 #include "cdpr/gateway/gateway_options.hpp"
 
+#include <boost/asio/ip/address.hpp>
+
 #include <stdexcept>
 #include <string>
 
@@ -8,6 +10,43 @@ namespace cdpr::gateway {
 void validate(const GatewayOptions& options) {
   if (options.bind_address.empty()) {
     throw std::invalid_argument("gateway options: bind_address is empty, expected an IP address");
+  }
+  boost::system::error_code address_error;
+  const auto address = boost::asio::ip::make_address(options.bind_address, address_error);
+  if (address_error) {
+    throw std::invalid_argument("gateway options: bind_address = '" + options.bind_address +
+                                "' is not an IP address");
+  }
+  if (!options.tls && !address.is_loopback() && !options.allow_plaintext) {
+    throw std::invalid_argument("gateway options: plain HTTP/WebSocket on " + options.bind_address +
+                                " (not a loopback address) refused: give --tls-cert and --tls-key, or "
+                                "--allow-plaintext on a network you trust");
+  }
+  if (options.tls && (options.tls->certificate.empty() || options.tls->private_key.empty())) {
+    throw std::invalid_argument("gateway options: TLS needs both a certificate (--tls-cert) and a key (--tls-key)");
+  }
+  if (options.session_lifetime.count() < 60 || options.session_lifetime.count() > 7 * 24 * 3600) {
+    throw std::invalid_argument("gateway options: session_lifetime = " +
+                                std::to_string(options.session_lifetime.count()) +
+                                " s, expected 60 s to 7 days");
+  }
+  if (options.max_login_sessions < 1) {
+    throw std::invalid_argument("gateway options: max_login_sessions = 0, expected >= 1");
+  }
+  if (!(options.login_limits.burst >= 1.0) || !(options.login_limits.rate > 0.0) ||
+      options.login_limits.max_addresses < 1) {
+    throw std::invalid_argument("gateway options: login limits need burst >= 1, rate > 0 and max_addresses >= 1");
+  }
+  for (const auto& origin : options.allowed_origins) {
+    if (!(origin.starts_with("http://") || origin.starts_with("https://")) || origin.ends_with("/")) {
+      throw std::invalid_argument("gateway options: allowed origin '" + origin +
+                                  "' must be scheme://host[:port] (http or https, no path)");
+    }
+  }
+  if (options.audit && (options.audit->file.empty() || options.audit->max_file_bytes < 4096 ||
+                        options.audit->max_files < 1 || options.audit->max_files > 100)) {
+    throw std::invalid_argument("gateway options: audit log needs a file, max_file_bytes >= 4096 and 1 to 100 "
+                                "rotated files");
   }
   if (!(options.snapshot_rate >= 1.0 && options.snapshot_rate <= 100.0)) {
     throw std::invalid_argument("gateway options: snapshot_rate = " + std::to_string(options.snapshot_rate) +

@@ -53,9 +53,26 @@ public:
     bridge_started_ = true;
     fanout_->start();
     listener_->run();
-    spdlog::info("gateway listening on http://{}:{} (WebSocket: {} / {}), {} tokens, anonymous viewers {}",
-                 context_.options.bind_address, listener_->port(), "foxglove.websocket.v1", "foxglove.sdk.v1",
-                 context_.tokens.size(), context_.options.allow_anonymous_viewers ? "allowed" : "refused");
+    const bool tls = context_.tls != nullptr;
+    spdlog::info("gateway listening on {}://{}:{} (WebSocket: {} / {}), {} tokens, anonymous viewers {}",
+                 tls ? "https" : "http", context_.options.bind_address, listener_->port(), "foxglove.websocket.v1",
+                 "foxglove.sdk.v1", context_.tokens()->size(),
+                 context_.options.allow_anonymous_viewers ? "allowed" : "refused");
+    if (tls) {
+      spdlog::info("gateway: TLS 1.2+ with {}{}", context_.options.tls->certificate.string(),
+                   context_.options.tls->client_ca
+                       ? ", client certificates required (CA " + context_.options.tls->client_ca->string() + ")"
+                       : std::string());
+    } else if (address.is_loopback()) {
+      spdlog::info("gateway: plain HTTP/WebSocket, accepted on the loopback address {} only",
+                   context_.options.bind_address);
+    } else {
+      spdlog::warn("gateway: PLAIN HTTP/WebSocket on {} (--allow-plaintext): tokens and commands travel unencrypted",
+                   context_.options.bind_address);
+    }
+    if (context_.audit) {
+      spdlog::info("gateway: audit trail in {}", context_.audit->file().string());
+    }
   }
 
   void stop() {
@@ -86,6 +103,23 @@ public:
       bridge_.stop();
     }
     spdlog::info("gateway stopped");
+  }
+
+  void reload_tokens(TokenStore tokens) {
+    const std::size_t count = tokens.size();
+    context_.set_tokens(std::move(tokens));
+    const auto current = context_.tokens();
+    const std::size_t ended = context_.logins.revoke_unless([&](const std::string& token, const Identity& identity) {
+      const auto grants = current->authenticate(token);
+      return grants && grants->name == identity.name && grants->role == identity.role;
+    });
+    for (const auto& session : context_.sessions.sessions()) {
+      session->revalidate();
+    }
+    spdlog::info("gateway: tokens reloaded ({} entries); {} login sessions ended", count, ended);
+    context_.audit_event("tokens.reload", true, std::to_string(count) + " entries, " + std::to_string(ended) +
+                                                    " login sessions ended",
+                         nullptr, "local");
   }
 
   [[nodiscard]] std::uint16_t port() const { return listener_ ? listener_->port() : 0; }
@@ -133,6 +167,8 @@ void GatewayServer::start() { impl_->start(); }
 void GatewayServer::stop() { impl_->stop(); }
 
 std::uint16_t GatewayServer::port() const { return impl_->port(); }
+
+void GatewayServer::reload_tokens(TokenStore tokens) { impl_->reload_tokens(std::move(tokens)); }
 
 std::size_t GatewayServer::client_count() const { return impl_->client_count(); }
 

@@ -67,7 +67,62 @@ std::optional<std::string_view> choose_subprotocol(std::string_view header) {
   return std::nullopt;
 }
 
+bool equal_ignoring_case(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) {
+    return false;
+  }
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const auto lower = [](char c) { return c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c; };
+    if (lower(a[i]) != lower(b[i])) {
+      return false;
+    }
+  }
+  return true;
+}
+
 } // namespace
+
+bool origin_allowed(std::string_view origin, std::string_view host, bool tls, const std::vector<std::string>& allowed) {
+  origin = trim(origin);
+  if (origin.empty()) {
+    return true;
+  }
+  const std::string own = std::string(tls ? "https://" : "http://") + std::string(trim(host));
+  if (!trim(host).empty() && equal_ignoring_case(origin, own)) {
+    return true;
+  }
+  for (const auto& entry : allowed) {
+    if (equal_ignoring_case(origin, entry)) {
+      return true;
+    }
+  }
+  return false;
+}
+
+std::optional<std::string> cookie_value(std::string_view cookie_header, std::string_view name) {
+  while (!cookie_header.empty()) {
+    const std::size_t semicolon = cookie_header.find(';');
+    const std::string_view pair = trim(cookie_header.substr(0, semicolon));
+    const std::size_t equals = pair.find('=');
+    if (equals != std::string_view::npos && trim(pair.substr(0, equals)) == name) {
+      return std::string(trim(pair.substr(equals + 1)));
+    }
+    if (semicolon == std::string_view::npos) {
+      break;
+    }
+    cookie_header.remove_prefix(semicolon + 1);
+  }
+  return std::nullopt;
+}
+
+std::optional<std::string> bearer_token(std::string_view authorization) {
+  authorization = trim(authorization);
+  constexpr std::string_view bearer = "Bearer ";
+  if (authorization.size() <= bearer.size() || authorization.substr(0, bearer.size()) != bearer) {
+    return std::nullopt;
+  }
+  return std::string(trim(authorization.substr(bearer.size())));
+}
 
 std::optional<std::string> query_parameter(std::string_view target, std::string_view key) {
   const std::size_t question = target.find('?');
@@ -109,27 +164,33 @@ UpgradeDecision decide_upgrade(const UpgradeRequest& request, const TokenStore& 
   if (!authorization.empty()) {
     constexpr std::string_view bearer = "Bearer ";
     if (authorization.size() <= bearer.size() || authorization.substr(0, bearer.size()) != bearer) {
-      return UpgradeRefused{401, "Authorization header must be 'Bearer <token>'"};
+      return UpgradeRefused{401, "Authorization header must be 'Bearer <token>'", true};
     }
     header_token = std::string(trim(authorization.substr(bearer.size())));
   }
   const std::optional<std::string> query_token = query_parameter(request.target, "token");
   if (header_token && query_token && *header_token != *query_token) {
-    return UpgradeRefused{401, "the token query parameter and the Authorization header disagree"};
+    return UpgradeRefused{401, "the token query parameter and the Authorization header disagree", true};
   }
   const std::optional<std::string>& token = header_token ? header_token : query_token;
 
+  if ((!token || token->empty()) && request.session) {
+    return UpgradeAccepted{*request.session, std::string(*subprotocol), {}};
+  }
+  if ((!token || token->empty()) && request.session_cookie_stale) {
+    return UpgradeRefused{401, "login session expired or revoked: log in again", false};
+  }
   if (!token || token->empty()) {
     if (!allow_anonymous_viewers) {
       return UpgradeRefused{401, "a token is required (query parameter 'token' or 'Authorization: Bearer')"};
     }
-    return UpgradeAccepted{Identity{Role::viewer, "anonymous", false}, std::string(*subprotocol)};
+    return UpgradeAccepted{Identity{Role::viewer, "anonymous", false}, std::string(*subprotocol), {}};
   }
   auto identity = tokens.authenticate(*token);
   if (!identity) {
-    return UpgradeRefused{401, "invalid token"};
+    return UpgradeRefused{401, "invalid token", true};
   }
-  return UpgradeAccepted{std::move(*identity), std::string(*subprotocol)};
+  return UpgradeAccepted{std::move(*identity), std::string(*subprotocol), *token};
 }
 
 } // namespace cdpr::gateway

@@ -3,14 +3,25 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <variant>
 
 #include "beast.hpp"
 #include "server_context.hpp"
 
 namespace cdpr::gateway {
 
-// One HTTP connection: serves static files (keep-alive) until it turns into a WebSocket session
-// through an upgrade, or refuses that upgrade (wrong subprotocol 400, token 401, full 503).
+// The transport of one connection: plain TCP, or TLS over TCP when the gateway has a certificate.
+using HttpStream = std::variant<net_detail::beast::tcp_stream, net_detail::tls_stream>;
+
+// One HTTP connection (after the TLS handshake, when TLS is on): serves static files and the
+// login-session API (keep-alive) until it turns into a WebSocket session through an upgrade, or
+// refuses that upgrade (foreign Origin 403, wrong subprotocol 400, token 401, too many failed
+// logins from the address 429, full 503).
+//
+//   POST   /api/session  Authorization: Bearer <token>  -> 200 {"role","name","lifetime_s"} and
+//                        the cookie cdpr_session (HttpOnly, SameSite=Strict, Secure over TLS)
+//   GET    /api/session  -> 200 the identity of the cookie's session, or {"session":false}
+//   DELETE /api/session  -> 204, the session ends and the cookie is cleared
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
 public:
   HttpSession(net_detail::tcp::socket&& socket, ServerContext& context);
@@ -18,19 +29,31 @@ public:
   void run();
 
 private:
+  using Request = net_detail::http::request<net_detail::http::string_body>;
+
+  void on_handshake(net_detail::beast::error_code error);
   void do_read();
   void on_read(net_detail::beast::error_code error, std::size_t bytes);
-  void handle_upgrade(net_detail::http::request<net_detail::http::string_body> request);
-  void serve_file(const net_detail::http::request<net_detail::http::string_body>& request);
+  void handle_upgrade(Request request);
+  void handle_session_api(const Request& request);
+  void serve_file(const Request& request);
+  [[nodiscard]] bool origin_ok(const Request& request) const;
+  [[nodiscard]] std::optional<std::string> session_cookie(const Request& request) const;
   void send_text(net_detail::http::status status, std::string body, bool keep_alive, bool www_authenticate = false);
+  void send_json(net_detail::http::status status, std::string body, bool keep_alive, std::string set_cookie = {});
+  void send_too_many_attempts(bool keep_alive);
   template <typename Response>
   void send(std::shared_ptr<Response> response);
+  void expires_after(std::chrono::steady_clock::duration timeout);
+  void shutdown_send();
+  [[nodiscard]] std::string remote_text() const;
 
-  net_detail::beast::tcp_stream stream_;
+  HttpStream stream_;
   ServerContext& context_;
   net_detail::beast::flat_buffer buffer_;
   std::optional<net_detail::http::request_parser<net_detail::http::string_body>> parser_;
-  std::string remote_;
+  std::string remote_;    // "address:port"
+  std::string remote_ip_; // "address" (failed logins are counted per address)
 };
 
 } // namespace cdpr::gateway

@@ -1,6 +1,11 @@
 #include "cdpr/gateway/token_store.hpp"
 
+#include "cdpr/gateway/login_sessions.hpp"
+
+#include <sys/stat.h>
+
 #include <fstream>
+#include <cstdio>
 #include <sstream>
 #include <stdexcept>
 
@@ -48,16 +53,6 @@ bool valid_token_characters(std::string_view token) {
     }
   }
   return true;
-}
-
-// Compares in time that depends only on the lengths, never on where the first difference is.
-bool constant_time_equal(std::string_view a, std::string_view b) {
-  unsigned char difference = a.size() == b.size() ? 0 : 1;
-  const std::size_t n = a.size() < b.size() ? a.size() : b.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    difference |= static_cast<unsigned char>(a[i] ^ b[i]);
-  }
-  return difference == 0;
 }
 
 } // namespace
@@ -114,6 +109,17 @@ TokenStore TokenStore::parse(std::string_view text, std::string_view source) {
 }
 
 TokenStore TokenStore::load_file(const std::filesystem::path& path) {
+  struct stat status {};
+  if (::stat(path.c_str(), &status) != 0) {
+    throw std::runtime_error("token file " + path.string() + ": cannot be opened");
+  }
+  if ((status.st_mode & (S_IRWXG | S_IRWXO)) != 0) {
+    char mode[8];
+    std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(status.st_mode & 07777));
+    throw std::runtime_error("token file " + path.string() + ": mode " + mode +
+                             " lets the group or others read or change it; refused (chmod 600 " + path.string() +
+                             ")");
+  }
   std::ifstream file(path, std::ios::binary);
   if (!file) {
     throw std::runtime_error("token file " + path.string() + ": cannot be opened");

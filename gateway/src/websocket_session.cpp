@@ -70,11 +70,26 @@ std::uint64_t stamp_of(ServerChannel channel, const google::protobuf::Message* m
 
 } // namespace
 
-WebSocketSession::WebSocketSession(tcp::socket&& socket, ServerContext& context, Identity identity,
-                                   std::string subprotocol, std::string remote)
-    : ws_(std::move(socket)), context_(context),
-      issuer_{context.next_session_id.fetch_add(1), std::move(identity)}, subprotocol_(std::move(subprotocol)),
-      remote_(std::move(remote)),
+namespace {
+
+WebSocketSession::Stream make_ws(HttpStream&& stream) {
+  return std::visit(
+      [](auto& next) -> WebSocketSession::Stream {
+        using Next = std::decay_t<decltype(next)>;
+        return WebSocketSession::Stream(std::in_place_type<websocket::stream<Next>>, std::move(next));
+      },
+      stream);
+}
+
+} // namespace
+
+WebSocketSession::WebSocketSession(HttpStream&& stream, ServerContext& context, Identity identity,
+                                   std::string subprotocol, std::string remote, Credential credential)
+    : ws_(make_ws(std::move(stream))),
+      executor_(std::visit([](auto& ws) { return asio::any_io_executor(ws.get_executor()); }, ws_)),
+      context_(context),
+      issuer_{context.next_session_id.fetch_add(1), std::move(identity), remote}, subprotocol_(std::move(subprotocol)),
+      remote_(std::move(remote)), credential_(std::move(credential)),
       message_bucket_(context.options.limits.message_burst, context.options.limits.message_rate,
                       TokenBucket::Clock::now()),
       byte_bucket_(context.options.limits.byte_burst, context.options.limits.byte_rate, TokenBucket::Clock::now()) {}
@@ -82,20 +97,25 @@ WebSocketSession::WebSocketSession(tcp::socket&& socket, ServerContext& context,
 WebSocketSession::~WebSocketSession() { finish(); }
 
 void WebSocketSession::run(http::request<http::string_body> request) {
-  beast::get_lowest_layer(ws_).expires_never(); // the websocket stream has its own timeouts
+  std::visit([&](auto& ws) { run_on(ws, std::move(request)); }, ws_);
+}
+
+template <typename Ws>
+void WebSocketSession::run_on(Ws& ws, http::request<http::string_body> request) {
+  beast::get_lowest_layer(ws).expires_never(); // the websocket stream has its own timeouts
   auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
   timeouts.handshake_timeout = context_.options.http_timeout;
   timeouts.idle_timeout = std::chrono::seconds(30);
   timeouts.keep_alive_pings = true;
-  ws_.set_option(timeouts);
-  ws_.set_option(websocket::stream_base::decorator([protocol = subprotocol_](websocket::response_type& response) {
+  ws.set_option(timeouts);
+  ws.set_option(websocket::stream_base::decorator([protocol = subprotocol_](websocket::response_type& response) {
     response.set(http::field::server, "cdpr-gateway");
     response.set(http::field::sec_websocket_protocol, protocol);
   }));
-  ws_.read_message_max(std::max(context_.options.limits.max_binary_message_bytes,
+  ws.read_message_max(std::max(context_.options.limits.max_binary_message_bytes,
                                 context_.options.limits.max_text_message_bytes));
-  ws_.auto_fragment(false);
-  ws_.async_accept(request, beast::bind_front_handler(&WebSocketSession::on_accept, shared_from_this()));
+  ws.auto_fragment(false);
+  ws.async_accept(request, beast::bind_front_handler(&WebSocketSession::on_accept, shared_from_this()));
 }
 
 void WebSocketSession::on_accept(beast::error_code error) {
@@ -113,6 +133,7 @@ void WebSocketSession::on_accept(beast::error_code error) {
   spdlog::info("client {} connected: session {}, '{}' as {}{}, subprotocol {}", remote_, id(),
                issuer_.identity.name, to_string(issuer_.identity.role),
                issuer_.identity.authenticated ? "" : " (anonymous)", subprotocol_);
+  context_.audit_event("websocket.connect", true, {}, &issuer_.identity, remote_, id());
   send_text(foxglove::encode_server_info(context_.options.server_name, {"clientPublish"}, {"protobuf"},
                                          std::to_string(id())));
   send_text(context_.advertise_message);
@@ -120,7 +141,9 @@ void WebSocketSession::on_accept(beast::error_code error) {
 }
 
 void WebSocketSession::do_read() {
-  ws_.async_read(buffer_, beast::bind_front_handler(&WebSocketSession::on_read, shared_from_this()));
+  std::visit(
+      [&](auto& ws) { ws.async_read(buffer_, beast::bind_front_handler(&WebSocketSession::on_read, shared_from_this())); },
+      ws_);
 }
 
 void WebSocketSession::on_read(beast::error_code error, std::size_t bytes) {
@@ -129,7 +152,7 @@ void WebSocketSession::on_read(beast::error_code error, std::size_t bytes) {
       spdlog::info("client {} (session {}) closed the connection", remote_, id());
     } else if (error == websocket::error::buffer_overflow) {
       spdlog::warn("client {} (session {}) closed: message larger than {} bytes", remote_, id(),
-                   ws_.read_message_max());
+                   std::visit([](auto& ws) { return ws.read_message_max(); }, ws_));
     } else if (error != asio::error::operation_aborted) {
       spdlog::info("client {} (session {}) disconnected: {}", remote_, id(), error.message());
     }
@@ -142,7 +165,7 @@ void WebSocketSession::on_read(beast::error_code error, std::size_t bytes) {
     return;
   }
   const auto data = buffer_.cdata();
-  if (ws_.got_text()) {
+  if (std::visit([](auto& ws) { return ws.got_text(); }, ws_)) {
     handle_text(std::string_view(static_cast<const char*>(data.data()), data.size()));
   } else {
     handle_binary(std::span<const std::uint8_t>(static_cast<const std::uint8_t*>(data.data()), data.size()));
@@ -363,23 +386,47 @@ void WebSocketSession::send_session_state() {
 
 void WebSocketSession::deliver(ServerChannel channel, std::shared_ptr<const std::string> payload,
                                std::uint64_t log_time_ns) {
-  asio::post(ws_.get_executor(), [self = shared_from_this(), channel, payload = std::move(payload), log_time_ns]() mutable {
+  asio::post(executor_, [self = shared_from_this(), channel, payload = std::move(payload), log_time_ns]() mutable {
     self->send_channel_message(channel, std::move(payload), log_time_ns);
   });
 }
 
 void WebSocketSession::notify_session_state() {
-  asio::post(ws_.get_executor(), [self = shared_from_this()] { self->send_session_state(); });
+  asio::post(executor_, [self = shared_from_this()] { self->send_session_state(); });
 }
 
 void WebSocketSession::shut_down() {
-  asio::post(ws_.get_executor(), [self = shared_from_this()] {
+  asio::post(executor_, [self = shared_from_this()] {
     self->close_with(websocket::close_code::going_away, "gateway shutting down");
   });
 }
 
+void WebSocketSession::revalidate() {
+  asio::post(executor_, [self = shared_from_this()] {
+    const auto& identity = self->issuer_.identity;
+    bool valid = true;
+    switch (self->credential_.kind) {
+    case Credential::Kind::none:
+      break;
+    case Credential::Kind::token: {
+      const auto now_grants = self->context_.tokens()->authenticate(self->credential_.value);
+      valid = now_grants && now_grants->name == identity.name && now_grants->role == identity.role;
+      break;
+    }
+    case Credential::Kind::login_session:
+      valid = self->context_.logins.find(self->credential_.value, LoginSessions::Clock::now()).has_value();
+      break;
+    }
+    if (!valid) {
+      self->context_.audit_event("access.revoked", true, "token withdrawn or session ended", &identity, self->remote_,
+                                 self->id());
+      self->close_with(websocket::close_code::policy_error, "access revoked");
+    }
+  });
+}
+
 void WebSocketSession::abort() {
-  asio::post(ws_.get_executor(), [self = shared_from_this()] { self->drop("gateway shutting down"); });
+  asio::post(executor_, [self = shared_from_this()] { self->drop("gateway shutting down"); });
 }
 
 void WebSocketSession::send_channel_message(ServerChannel channel, std::shared_ptr<const std::string> payload,
@@ -428,22 +475,30 @@ void WebSocketSession::do_write() {
     writing_ = false;
     if (pending_close_) {
       writing_ = true;
-      ws_.async_close(*pending_close_, [self = shared_from_this()](beast::error_code error) {
-        self->writing_ = false;
-        if (error && error != asio::error::operation_aborted) {
-          spdlog::debug("session {}: close handshake ended: {}", self->id(), error.message());
-        }
-      });
+      std::visit(
+          [&](auto& ws) {
+            ws.async_close(*pending_close_, [self = shared_from_this()](beast::error_code error) {
+              self->writing_ = false;
+              if (error && error != asio::error::operation_aborted) {
+                spdlog::debug("session {}: close handshake ended: {}", self->id(), error.message());
+              }
+            });
+          },
+          ws_);
       pending_close_.reset();
     }
     return;
   }
   writing_ = true;
   const OutgoingFrame& frame = queue_.front();
-  ws_.binary(frame.binary);
   const std::array<asio::const_buffer, 2> buffers{asio::buffer(frame.header.data(), frame.header_size),
                                                   asio::buffer(*frame.body)};
-  ws_.async_write(buffers, beast::bind_front_handler(&WebSocketSession::on_write, shared_from_this()));
+  std::visit(
+      [&](auto& ws) {
+        ws.binary(frame.binary);
+        ws.async_write(buffers, beast::bind_front_handler(&WebSocketSession::on_write, shared_from_this()));
+      },
+      ws_);
 }
 
 void WebSocketSession::on_write(beast::error_code error, std::size_t /*bytes*/) {
@@ -491,8 +546,12 @@ void WebSocketSession::drop(std::string_view reason) {
   closing_ = true;
   pending_close_.reset();
   beast::error_code ignored;
-  beast::get_lowest_layer(ws_).socket().shutdown(tcp::socket::shutdown_both, ignored);
-  beast::get_lowest_layer(ws_).close();
+  std::visit(
+      [&](auto& ws) {
+        beast::get_lowest_layer(ws).socket().shutdown(tcp::socket::shutdown_both, ignored);
+        beast::get_lowest_layer(ws).close();
+      },
+      ws_);
   finish();
 }
 

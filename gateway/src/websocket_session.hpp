@@ -8,8 +8,10 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <variant>
 
 #include "beast.hpp"
+#include "http_session.hpp"
 #include "cdpr/gateway/channel_catalog.hpp"
 #include "cdpr/gateway/foxglove_protocol.hpp"
 #include "cdpr/gateway/identity.hpp"
@@ -26,8 +28,17 @@ namespace cdpr::gateway {
 // called from any thread.
 class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
 public:
-  WebSocketSession(net_detail::tcp::socket&& socket, ServerContext& context, Identity identity,
-                   std::string subprotocol, std::string remote);
+  using Stream = std::variant<net_detail::websocket::stream<net_detail::beast::tcp_stream>,
+                              net_detail::websocket::stream<net_detail::tls_stream>>;
+
+  // What the client authenticated with, checked again when the tokens are reloaded.
+  struct Credential {
+    enum class Kind : std::uint8_t { none, token, login_session } kind = Kind::none;
+    std::string value; // the token or the login session id
+  };
+
+  WebSocketSession(HttpStream&& stream, ServerContext& context, Identity identity, std::string subprotocol,
+                   std::string remote, Credential credential);
   ~WebSocketSession();
   WebSocketSession(const WebSocketSession&) = delete;
   WebSocketSession& operator=(const WebSocketSession&) = delete;
@@ -43,6 +54,9 @@ public:
   void shut_down();
   // Drops the TCP connection now (a client that did not answer shut_down in time).
   void abort();
+  // Closes with 1008 "access revoked" when the token or login session it connected with no longer
+  // grants its identity (after a token reload).
+  void revalidate();
 
   [[nodiscard]] std::uint64_t id() const { return issuer_.session_id; }
 
@@ -55,6 +69,8 @@ private:
     [[nodiscard]] std::size_t size() const { return header_size + body->size(); }
   };
 
+  template <typename Ws>
+  void run_on(Ws& ws, net_detail::http::request<net_detail::http::string_body> request);
   void on_accept(net_detail::beast::error_code error);
   void do_read();
   void on_read(net_detail::beast::error_code error, std::size_t bytes);
@@ -84,11 +100,13 @@ private:
   // Unregisters and releases the lease; runs once.
   void finish();
 
-  net_detail::websocket::stream<net_detail::beast::tcp_stream> ws_;
+  Stream ws_;
+  net_detail::asio::any_io_executor executor_; // the connection's strand
   ServerContext& context_;
   const CommandIssuer issuer_;
   const std::string subprotocol_;
   const std::string remote_;
+  const Credential credential_;
   net_detail::beast::flat_buffer buffer_;
 
   std::deque<OutgoingFrame> queue_;

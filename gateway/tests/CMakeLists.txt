@@ -2,8 +2,12 @@
 #   gateway_unit_tests    pure pieces: tokens, rate limiter, lease, protocol codec, handshake policy,
 #                         static file resolution, command routing, golden messages
 #   gateway_server_tests  the real GatewayServer on an ephemeral loopback port, Beast clients
-#   gateway_node_client   @foxglove/ws-protocol FoxgloveClient against cdpr-gateway-test-server
+#   gateway_node_client   @foxglove/ws-protocol FoxgloveClient against cdpr-gateway-test-server,
+#                         over WS and over WSS with the test CA of deploy/security/make-certs.sh
 #                         (needs `npm ci --prefix gateway/tests/node` once; skipped without it)
+#   gateway_netns_tls     a non-loopback bind in a network namespace (netns_tls_test.sh)
+#   gateway_browser_tls   Chromium: https://...?token=, session cookie, reload, foreign origin
+#                         (browser_tls_test.mjs; needs the HMI build and hmi/node_modules)
 include(GoogleTest)
 
 # Test fixtures: example messages, the synthetic cell source, the Beast test client.
@@ -45,6 +49,22 @@ if(CDPR_NODE_EXECUTABLE)
   set_tests_properties(gateway_node_client PROPERTIES
     LABELS gateway TIMEOUT 90 SKIP_RETURN_CODE 77
     ENVIRONMENT "CDPR_GATEWAY_TEST_SERVER=$<TARGET_FILE:cdpr-gateway-test-server>;CDPR_GOLDEN_DIR=${golden_dir}")
+endif()
+
+# Chromium over HTTPS/WSS (browser_tls_test.mjs) and a non-loopback bind in a network namespace.
+find_program(CDPR_GATEWAY_OPENSSL openssl)
+if(CDPR_GATEWAY_OPENSSL AND CDPR_NODE_EXECUTABLE)
+  add_test(NAME gateway_browser_tls
+           COMMAND ${CDPR_NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_tls_test.mjs
+                   $<TARGET_FILE:cdpr-gateway-test-server> ${PROJECT_SOURCE_DIR}/deploy/security/make-certs.sh
+                   ${PROJECT_BINARY_DIR}/hmi/dist)
+  set_tests_properties(gateway_browser_tls PROPERTIES LABELS "gateway;browser" TIMEOUT 120 SKIP_RETURN_CODE 77)
+endif()
+if(CDPR_GATEWAY_OPENSSL)
+  add_test(NAME gateway_netns_tls
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_tls_test.sh $<TARGET_FILE:cdpr-gateway-test-server>
+                   ${PROJECT_SOURCE_DIR}/deploy/security/make-certs.sh)
+  set_tests_properties(gateway_netns_tls PROPERTIES LABELS "gateway;netns" TIMEOUT 60 SKIP_RETURN_CODE 77)
 endif()
 
 # The DDS bridge (gateway/dds):

@@ -3,6 +3,7 @@ import "./style.css";
 
 import { AppState } from "./app_state";
 import { GatewayConnection } from "./connection/gateway_connection";
+import { currentSession, login, urlWithoutToken } from "./connection/session";
 import { gatewayUrl, tokenFromSearch } from "./connection/url";
 import { gcodePath } from "./model/gcode_path";
 import type {
@@ -30,8 +31,12 @@ import { TeleopPanel } from "./view/teleop_panel";
  */
 const SNAPSHOT_VIEW_HZ = 20;
 
-function start(token: string | null): void {
-  const state = new AppState(token !== null);
+/**
+ * Runs the HMI. `authenticated`: a login session (cookie) or `token` identifies us; `token` is
+ * only kept (in memory, for the WebSocket URL) when the page's server has no session API.
+ */
+function start(authenticated: boolean, token: string | null): void {
+  const state = new AppState(authenticated);
   const root = document.getElementById("app")!;
   root.replaceChildren();
   let snapshotViewPending = false;
@@ -43,7 +48,7 @@ function start(token: string | null): void {
   };
 
   const connection = new GatewayConnection({
-    url: () => gatewayUrl(window.location, token),
+    url: () => gatewayUrl(window.location, token), // no token in the URL with a session cookie
     onInfo: (info) => {
       state.connection = info;
       if (info.phase !== "connected") {
@@ -221,7 +226,7 @@ function start(token: string | null): void {
   (window as unknown as { cdprHmi: unknown }).cdprHmi = { state, connection, scene };
 }
 
-function showLogin(): void {
+function showLogin(message = ""): void {
   const root = document.getElementById("app")!;
   const input = h("input", { type: "password", testid: "login-token", autocomplete: "current-password", placeholder: "Access token", "aria-label": "Access token" });
   const connect = h("button", { type: "submit", testid: "login-submit", class: "good" }, "Connect");
@@ -231,22 +236,55 @@ function showLogin(): void {
     { class: "login", testid: "login" },
     h("h1", {}, "CDPR cell"),
     h("p", {}, "Enter your access token to connect to the cell. Your administrator gives you one; it is not stored by this page."),
+    h("p", { class: "login-error", testid: "login-error", hidden: message === "" }, message),
     input,
     h("div", { class: "toolbar" }, connect, anonymous),
   );
   form.addEventListener("submit", (event) => {
     event.preventDefault();
     const token = input.value.trim();
-    if (token) start(token);
+    if (token) void startWithToken(token);
   });
-  anonymous.addEventListener("click", () => start(null));
+  anonymous.addEventListener("click", () => start(false, null));
   root.replaceChildren(form);
   input.focus();
 }
 
-const initialToken = tokenFromSearch(window.location.search);
-if (initialToken || new URLSearchParams(window.location.search).has("anonymous")) {
-  start(initialToken);
-} else {
-  showLogin();
+/** Exchanges the token for a session cookie and starts; shows the login again when refused. */
+async function startWithToken(token: string): Promise<void> {
+  const result = await login(token);
+  if (result.kind === "session") {
+    start(true, null);
+  } else if (result.kind === "unsupported") {
+    start(true, token); // another gateway (?gateway=): the token goes in the WebSocket URL
+  } else {
+    const why =
+      result.status === 429
+        ? "Too many wrong tokens from this computer: wait a minute and try again."
+        : result.status === 403
+          ? `This page may not log in to the gateway (${result.reason}).`
+          : "The access token was not accepted.";
+    showLogin(why);
+  }
 }
+
+async function boot(): Promise<void> {
+  const initialToken = tokenFromSearch(window.location.search);
+  if (initialToken) {
+    // Take the token once and remove it from the address bar (history, bookmarks, screenshots).
+    window.history.replaceState(window.history.state, "", urlWithoutToken(window.location.href));
+    await startWithToken(initialToken);
+    return;
+  }
+  if (await currentSession()) {
+    start(true, null); // a reload: the session cookie still holds
+    return;
+  }
+  if (new URLSearchParams(window.location.search).has("anonymous")) {
+    start(false, null);
+  } else {
+    showLogin();
+  }
+}
+
+void boot();

@@ -257,6 +257,7 @@ class HmiE2e : public ::testing::Test {
       out << "# tokens of the HMI e2e test run\noperator e2e-operator " << c.operator_token << "\nmaintainer e2e-maintainer "
           << c.maintainer_token << "\nviewer e2e-viewer " << c.viewer_token << "\n";
     }
+    fs::permissions(tokens, fs::perms::owner_read | fs::perms::owner_write);  // the gateway refuses 0644
     c.port = free_port();
     if (c.port == 0) {
       c.startup_error = "no free TCP port on 127.0.0.1";

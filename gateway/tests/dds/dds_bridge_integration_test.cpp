@@ -110,6 +110,7 @@ TEST(GatewayDdsBridge, SnapshotEstopAndViewerTeleopAgainstSimAndControl) {
   TestEnvironment env("romp");
   const auto tokens = env.log_directory() / "gateway.tokens";
   std::ofstream(tokens) << "viewer vera " << kViewerToken << "\noperator olga " << kOperatorToken << "\n";
+  std::filesystem::permissions(tokens, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
 
   launch::ProcessGroup group(env.group_options());
   group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 200}));
@@ -365,6 +366,7 @@ TEST(GatewayDdsBridge, AMaintainerRunsTheManualCalibrationOnTheHomeStops) {
   TestEnvironment env("romp");
   const auto tokens = env.log_directory() / "gateway.tokens";
   std::ofstream(tokens) << "maintainer max " << kMaintainerToken << "\n";
+  std::filesystem::permissions(tokens, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
   const auto out_file = env.log_directory() / "calibration.textproto";
 
   launch::ProcessGroup group(env.group_options());

@@ -57,7 +57,7 @@ const operatorToken = `t-${randomBytes(16).toString("hex")}`;
 before(async () => {
   directory = mkdtempSync(join(tmpdir(), "cdpr-gateway-node-"));
   const tokens = join(directory, "tokens");
-  writeFileSync(tokens, `operator olga ${operatorToken}\n`);
+  writeFileSync(tokens, `operator olga ${operatorToken}\n`, { mode: 0o600 });
   server = spawn(process.env.CDPR_GATEWAY_TEST_SERVER, ["--bind", "127.0.0.1", "--port", "0", "--tokens", tokens], {
     stdio: ["ignore", "pipe", "pipe"],
   });

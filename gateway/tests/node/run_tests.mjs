@@ -19,7 +19,7 @@ if (!process.env.CDPR_GATEWAY_TEST_SERVER) {
   console.error("CDPR_GATEWAY_TEST_SERVER is not set (path of cdpr-gateway-test-server; ctest sets it)");
   process.exit(1);
 }
-const result = spawnSync(process.execPath, ["--test", join(here, "gateway_client.test.mjs")], {
+const result = spawnSync(process.execPath, ["--test", join(here, "gateway_client.test.mjs"), join(here, "tls_client.test.mjs")], {
   stdio: "inherit",
   timeout: 80_000,
 });

@@ -61,8 +61,14 @@ protected:
                               << "operator olga " << operator_token_ << "\n"
                               << "operator otto " << second_operator_token_ << "\n"
                               << "maintainer max " << maintainer_token_ << "\n";
+    std::filesystem::permissions(token_file,
+                                 std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+    token_file_ = token_file;
     options.bind_address = "127.0.0.1";
     options.port = 0;
+    if (audit_) {
+      options.audit = AuditOptions{directory_ / "audit.jsonl", 1024 * 1024, 2};
+    }
     server_ = std::make_unique<GatewayServer>(options, TokenStore::load_file(token_file), *source_);
     server_->start();
   }
@@ -94,6 +100,8 @@ protected:
   std::unique_ptr<SyntheticCellSource> source_;
   std::unique_ptr<GatewayServer> server_;
   std::filesystem::path directory_;
+  std::filesystem::path token_file_;
+  bool audit_ = false; // set before start_server: an audit trail in directory_/audit.jsonl
   std::string viewer_token_;
   std::string operator_token_;
   std::string second_operator_token_;

@@ -10,6 +10,65 @@ namespace http = boost::beast::http;
 namespace websocket = boost::beast::websocket;
 using tcp = boost::asio::ip::tcp;
 
+HttpReply http_request(std::uint16_t port, const HttpRequestOptions& options) {
+  HttpReply reply;
+  asio::io_context io;
+  beast::tcp_stream stream(io);
+  beast::error_code error;
+  stream.socket().open(tcp::v4(), error);
+  if (!options.local_address.empty()) {
+    stream.socket().bind(tcp::endpoint(asio::ip::make_address(options.local_address), 0), error);
+    if (error) {
+      reply.error = "bind to " + options.local_address + " failed: " + error.message();
+      return reply;
+    }
+  }
+  stream.expires_after(options.timeout);
+  stream.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port), error);
+  if (error) {
+    reply.error = "connect failed: " + error.message();
+    return reply;
+  }
+  http::request<http::string_body> request(http::string_to_verb(options.method), options.target, 11);
+  request.set(http::field::host, "127.0.0.1:" + std::to_string(port));
+  if (options.bearer) {
+    request.set(http::field::authorization, "Bearer " + *options.bearer);
+  }
+  if (options.origin) {
+    request.set(http::field::origin, *options.origin);
+  }
+  if (options.cookie) {
+    request.set(http::field::cookie, *options.cookie);
+  }
+  request.keep_alive(false);
+  request.prepare_payload();
+  bool done = false;
+  http::async_write(stream, request, [&](beast::error_code e, std::size_t) {
+    error = e;
+    done = true;
+  });
+  io.run();
+  if (error) {
+    reply.error = "write failed: " + error.message();
+    return reply;
+  }
+  io.restart();
+  beast::flat_buffer buffer;
+  http::response<http::string_body> response;
+  http::async_read(stream, buffer, response, [&](beast::error_code e, std::size_t) { error = e; });
+  io.run();
+  if (error) {
+    reply.error = "read failed: " + error.message();
+    return reply;
+  }
+  reply.status = response.result_int();
+  reply.body = response.body();
+  reply.set_cookie = std::string(response[http::field::set_cookie]);
+  reply.retry_after = std::string(response[http::field::retry_after]);
+  (void)done;
+  return reply;
+}
+
 bool FoxgloveTestClient::run_until(const bool& done, std::chrono::milliseconds timeout) {
   io_.restart();
   const auto deadline = std::chrono::steady_clock::now() + timeout;
@@ -36,6 +95,13 @@ FoxgloveTestClient::ConnectResult FoxgloveTestClient::connect(std::uint16_t port
   if (options.receive_buffer_bytes > 0) {
     socket.set_option(asio::socket_base::receive_buffer_size(options.receive_buffer_bytes), error);
   }
+  if (!options.local_address.empty()) {
+    socket.bind(tcp::endpoint(asio::ip::make_address(options.local_address), 0), error);
+    if (error) {
+      result.error = "bind to " + options.local_address + " failed: " + error.message();
+      return result;
+    }
+  }
   bool done = false;
   const tcp::endpoint endpoint(asio::ip::make_address("127.0.0.1"), port);
   beast::get_lowest_layer(*client->ws_).async_connect(endpoint, [&](beast::error_code e) {
@@ -52,6 +118,12 @@ FoxgloveTestClient::ConnectResult FoxgloveTestClient::connect(std::uint16_t port
     }
     if (options.bearer) {
       request.set(http::field::authorization, "Bearer " + *options.bearer);
+    }
+    if (options.origin) {
+      request.set(http::field::origin, *options.origin);
+    }
+    if (options.cookie) {
+      request.set(http::field::cookie, *options.cookie);
     }
   }));
   websocket::response_type response;

@@ -15,6 +15,25 @@
 
 namespace cdpr::gateway::testing {
 
+// One plain HTTP/1.1 request to the gateway on 127.0.0.1 (the login-session API), with a timeout.
+struct HttpReply {
+  unsigned status = 0; // 0: no answer (error says why)
+  std::string body;
+  std::string set_cookie; // Set-Cookie header of the answer
+  std::string retry_after;
+  std::string error;
+};
+struct HttpRequestOptions {
+  std::string method = "GET";
+  std::string target = "/";
+  std::optional<std::string> bearer;
+  std::optional<std::string> origin;
+  std::optional<std::string> cookie;
+  std::string local_address;
+  std::chrono::milliseconds timeout{5000};
+};
+[[nodiscard]] HttpReply http_request(std::uint16_t port, const HttpRequestOptions& options);
+
 // A minimal Foxglove WebSocket client for the gateway tests (Beast). Every blocking call has a
 // timeout so a broken server fails the test instead of hanging it.
 class FoxgloveTestClient {
@@ -24,6 +43,9 @@ public:
     std::string subprotocols = "foxglove.websocket.v1"; // empty: no Sec-WebSocket-Protocol header
     std::optional<std::string> bearer;                  // Authorization: Bearer <token>
     int receive_buffer_bytes = 0;                       // >0: SO_RCVBUF before connecting
+    std::optional<std::string> origin;                  // Origin header (browsers always send one)
+    std::optional<std::string> cookie;                  // Cookie header
+    std::string local_address;                          // bind the client socket here first (e.g. 127.0.0.2)
     std::chrono::milliseconds timeout{5000};
   };
   struct ConnectResult {

@@ -46,5 +46,49 @@ TEST(HandshakePolicy, QueryParameterIsPercentDecoded) {
   EXPECT_EQ(query_parameter("/path", "token"), std::nullopt);
 }
 
+TEST(OriginAllowed, OwnOriginListedOriginsAndNoOriginOnly) {
+  const std::vector<std::string> allowed{"https://studio.example:8443"};
+  EXPECT_TRUE(origin_allowed("", "panel:8765", true, allowed));                       // not a browser
+  EXPECT_TRUE(origin_allowed("https://panel:8765", "panel:8765", true, allowed));      // own
+  EXPECT_TRUE(origin_allowed("HTTPS://Panel:8765", "panel:8765", true, allowed));
+  EXPECT_FALSE(origin_allowed("http://panel:8765", "panel:8765", true, allowed));      // scheme differs
+  EXPECT_FALSE(origin_allowed("https://panel:8766", "panel:8765", true, allowed));     // port differs
+  EXPECT_TRUE(origin_allowed("https://studio.example:8443", "panel:8765", true, allowed));
+  EXPECT_FALSE(origin_allowed("https://studio.example", "panel:8765", true, allowed));
+  EXPECT_FALSE(origin_allowed("null", "panel:8765", true, allowed));
+  EXPECT_FALSE(origin_allowed("https://panel:8765", "", true, {}));                    // no Host: nothing is own
+}
+
+TEST(CookieValue, FindsTheNamedCookie) {
+  EXPECT_EQ(cookie_value("a=1; cdpr_session=abc; b=2", "cdpr_session"), "abc");
+  EXPECT_EQ(cookie_value("cdpr_session=abc", "cdpr_session"), "abc");
+  EXPECT_FALSE(cookie_value("xcdpr_session=abc", "cdpr_session"));
+  EXPECT_FALSE(cookie_value("", "cdpr_session"));
+}
+
+TEST(HandshakePolicy, ALiveSessionAuthenticatesWithoutAToken) {
+  UpgradeRequest request{"/", "", "foxglove.websocket.v1"};
+  request.session = Identity{Role::operator_, "olga", true};
+  const auto decision = decide_upgrade(request, tokens, false);
+  ASSERT_TRUE(std::holds_alternative<UpgradeAccepted>(decision));
+  EXPECT_EQ(std::get<UpgradeAccepted>(decision).identity.name, "olga");
+  EXPECT_TRUE(std::get<UpgradeAccepted>(decision).token.empty());
+}
+
+TEST(HandshakePolicy, AStaleSessionCookieIs401EvenWithAnonymousViewers) {
+  UpgradeRequest request{"/", "", "foxglove.websocket.v1"};
+  request.session_cookie_stale = true;
+  const auto decision = decide_upgrade(request, tokens, true);
+  ASSERT_TRUE(std::holds_alternative<UpgradeRefused>(decision));
+  EXPECT_EQ(std::get<UpgradeRefused>(decision).http_status, 401U);
+  EXPECT_FALSE(std::get<UpgradeRefused>(decision).failed_login);
+}
+
+TEST(HandshakePolicy, AWrongTokenCountsAsAFailedLogin) {
+  const auto decision = decide_upgrade({"/?token=wrong-wrong-wrong", "", "foxglove.websocket.v1"}, tokens, false);
+  ASSERT_TRUE(std::holds_alternative<UpgradeRefused>(decision));
+  EXPECT_TRUE(std::get<UpgradeRefused>(decision).failed_login);
+}
+
 } // namespace
 } // namespace cdpr::gateway

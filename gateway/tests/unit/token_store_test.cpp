@@ -1,6 +1,10 @@
 #include "cdpr/gateway/token_store.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 
 namespace cdpr::gateway {
 namespace {
@@ -70,6 +74,29 @@ TEST(TokenStore, DuplicateTokensAreRejectedAlsoWhenMerging) {
 
 TEST(TokenStore, MissingFileThrows) {
   EXPECT_THROW((void)TokenStore::load_file("/nonexistent/cdpr/tokens"), std::runtime_error);
+}
+
+TEST(TokenStore, FileReadableByGroupOrOthersIsRefusedWithTheReason) {
+  namespace fs = std::filesystem;
+  const fs::path file = fs::temp_directory_path() / ("cdpr_token_mode_" + std::to_string(::getpid()));
+  std::ofstream(file) << "operator olga 0123456789abcdef\n";
+  fs::permissions(file, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read | fs::perms::others_read);
+  try {
+    (void)TokenStore::load_file(file);
+    ADD_FAILURE() << "a 0644 token file was accepted";
+  } catch (const std::runtime_error& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find("mode 0644"), std::string::npos) << message;
+    EXPECT_NE(message.find("group or others"), std::string::npos) << message;
+    EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+  }
+  fs::permissions(file, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read);
+  EXPECT_THROW((void)TokenStore::load_file(file), std::runtime_error); // 0640: the group may read
+  fs::permissions(file, fs::perms::owner_read | fs::perms::owner_write);
+  EXPECT_EQ(TokenStore::load_file(file).size(), 1U); // 0600
+  fs::permissions(file, fs::perms::owner_read);
+  EXPECT_EQ(TokenStore::load_file(file).size(), 1U); // 0400
+  fs::remove(file);
 }
 
 } // namespace

@@ -128,6 +128,8 @@ std::vector<ServiceLaunch> service_plan(const LaunchOptions& options, const Plan
       // The HMI's manual calibration (maintainer) writes here; restart with --calibration FILE to use it.
       gateway.arguments.insert(gateway.arguments.end(),
                                {"--calibration-out", (paths.run_dir / "calibration.textproto").string()});
+      // Every operator command and refusal, append-only JSON lines (rotated by the gateway).
+      gateway.arguments.insert(gateway.arguments.end(), {"--audit-log", (paths.run_dir / "audit.jsonl").string()});
     }
     if (!paths.tokens_file.empty()) {
       gateway.arguments.insert(gateway.arguments.end(), {"--tokens", paths.tokens_file.string()});

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include "cdpr/gateway/audit_log.hpp"
 #include "cdpr/gateway/cell_bridge.hpp"
 #include "cdpr/gateway/command_policy.hpp"
 #include "cdpr/gateway/teleop_lease.hpp"
@@ -14,6 +15,8 @@ namespace cdpr::gateway {
 
 // Turns decoded operator input into bridge commands: authorization, validation, the teleop lease,
 // then CellBridge::submit. Thread-safe; one instance per gateway. A refusal changes nothing.
+// With an audit log every command and refusal is recorded there (teleop input only when it takes
+// or releases the lease, or is refused), and so is every lease release by disconnect or timeout.
 class CommandRouter {
 public:
   using Clock = std::chrono::steady_clock;
@@ -30,7 +33,8 @@ public:
     std::string holder_name;
   };
 
-  CommandRouter(CellBridge& bridge, std::chrono::milliseconds lease_timeout, CommandLimits limits);
+  CommandRouter(CellBridge& bridge, std::chrono::milliseconds lease_timeout, CommandLimits limits,
+                AuditLog* audit = nullptr);
 
   [[nodiscard]] Outcome route(const CommandIssuer& issuer, OperatorCommandPayload payload, Clock::time_point now);
 
@@ -44,14 +48,19 @@ public:
 
 private:
   Outcome route_teleop(const CommandIssuer& issuer, hmi::TeleopInput input, Clock::time_point now);
+  Outcome route_unaudited(const CommandIssuer& issuer, OperatorCommandPayload payload, Clock::time_point now);
+  [[nodiscard]] bool lease_held_by(std::uint64_t session_id) const;
+  void audit(const CommandIssuer& issuer, std::string command, const Outcome& outcome, std::string detail) const;
   // Sends a zero twist with the dead-man released on behalf of the former lease holder.
   void forward_stop(std::uint64_t session_id, const std::string& name);
 
   CellBridge& bridge_;
   const CommandLimits limits_;
+  AuditLog* const audit_;
   mutable std::mutex mutex_;
   TeleopLease lease_;
   std::uint64_t last_teleop_seq_ = 0; // of the current lease holder
+  std::optional<CommandIssuer> lease_issuer_; // who took the lease last (audit of a timeout)
 };
 
 } // namespace cdpr::gateway

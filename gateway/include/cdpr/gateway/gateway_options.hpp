@@ -24,6 +24,28 @@ struct ClientLimits {
   std::size_t max_clients = 32;                              // further upgrades get 503
 };
 
+// HTTPS / WSS on the gateway port (PEM files). TLS 1.2 and newer only.
+struct TlsOptions {
+  std::filesystem::path certificate;              // server certificate chain (leaf first)
+  std::filesystem::path private_key;              // its key (unencrypted PEM)
+  std::optional<std::filesystem::path> client_ca; // given: clients must present a certificate it signed
+};
+
+// Failed logins (wrong token, on the WebSocket or POST /api/session) per client address: a bucket
+// of `burst` failures refilled at `rate`; while it is empty every login from that address gets 429.
+struct LoginLimits {
+  double burst = 10.0;       // [1] failures allowed at once
+  double rate = 0.2;         // [1/s] failures forgiven per second (one every 5 s)
+  std::size_t max_addresses = 4096; // tracked addresses at most (the fullest buckets are forgotten first)
+};
+
+// The append-only audit trail of operator commands and refusals (JSON lines, see audit_log.hpp).
+struct AuditOptions {
+  std::filesystem::path file;
+  std::size_t max_file_bytes = 16 * 1024 * 1024; // [B] rotated (file.1, file.2, ...) past this
+  std::size_t max_files = 8;                     // rotated files kept besides the current one
+};
+
 struct GatewayOptions {
   std::string bind_address = "127.0.0.1";
   std::uint16_t port = 8765;                   // 0 picks a free port (see GatewayServer::port())
@@ -36,9 +58,17 @@ struct GatewayOptions {
   ClientLimits limits;
   CommandLimits command_limits;
   std::string server_name = "cdpr-gateway";     // serverInfo name
+  std::optional<TlsOptions> tls;                // none: plain HTTP / WebSocket
+  bool allow_plaintext = false;                 // plain HTTP on an address other than loopback
+  std::vector<std::string> allowed_origins;     // besides the gateway's own ("https://panel:8765")
+  std::chrono::seconds session_lifetime{8 * 3600}; // login session (cookie) lifetime
+  std::size_t max_login_sessions = 256;         // the oldest session ends when a new one exceeds this
+  LoginLimits login_limits;
+  std::optional<AuditOptions> audit;            // none: commands are only logged
 };
 
-// Throws std::invalid_argument naming the option, its value and the allowed range.
+// Throws std::invalid_argument naming the option, its value and the allowed range. Plain HTTP on
+// an address other than loopback is refused unless `allow_plaintext`.
 void validate(const GatewayOptions& options);
 
 } // namespace cdpr::gateway

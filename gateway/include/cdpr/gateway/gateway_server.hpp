@@ -10,7 +10,8 @@
 
 namespace cdpr::gateway {
 
-// cdpr-gateway's server: HTTP static files and the Foxglove WebSocket endpoint on one port.
+// cdpr-gateway's server: HTTP(S) static files, the login-session API and the Foxglove WebSocket
+// endpoint on one port.
 //
 // Lifecycle: constructed (idle) -> start() (listening, bridge started, fan-out running) -> stop()
 // (bridge stopped, clients closed, threads joined). stop() is idempotent and called by the
@@ -26,6 +27,10 @@ public:
   // Binds and starts serving; throws std::runtime_error if the address cannot be bound.
   void start();
   void stop();
+
+  // Replaces the accepted tokens (SIGHUP): login sessions and connected clients whose token no
+  // longer grants the same identity end (clients are closed with 1008 "access revoked"). Thread-safe.
+  void reload_tokens(TokenStore tokens);
 
   // The bound port (useful with port 0); valid after start().
   [[nodiscard]] std::uint16_t port() const;

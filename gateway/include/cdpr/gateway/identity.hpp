@@ -29,6 +29,7 @@ struct Identity {
 struct CommandIssuer {
   std::uint64_t session_id = 0; // gateway connection id, unique for the life of the process
   Identity identity;
+  std::string address{}; // client IP address and port (audit trail)
 };
 
 } // namespace cdpr::gateway

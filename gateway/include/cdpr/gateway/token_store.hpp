@@ -11,7 +11,7 @@
 
 namespace cdpr::gateway {
 
-// The access tokens the gateway accepts, loaded once at start.
+// The access tokens the gateway accepts, loaded at start and again on SIGHUP.
 //
 // Format (file given by --tokens, or the CDPR_GATEWAY_TOKENS environment variable): one entry per
 // line, `role name token`, separated by spaces or tabs; entries may also be separated by ';'
@@ -36,7 +36,8 @@ public:
 
   // Parses entries; throws std::invalid_argument naming `source`, the line and the problem.
   [[nodiscard]] static TokenStore parse(std::string_view text, std::string_view source);
-  // Reads and parses a token file; throws std::runtime_error when it cannot be read.
+  // Reads and parses a token file; throws std::runtime_error when it cannot be read or when its
+  // mode gives the group or others any access (it must be 0600 or 0400).
   [[nodiscard]] static TokenStore load_file(const std::filesystem::path& path);
 
   // Adds the entries of `other`; throws std::invalid_argument on a duplicate token.
