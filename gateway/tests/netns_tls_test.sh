@@ -79,12 +79,12 @@ in_ns "$server" --bind 10.231.9.1 --port 0 --tokens "$work/tokens" --tls-cert "$
   --tls-key "$work/certs/gateway-tls/key.pem" >"$work/tls.log" 2>&1 &
 pids+=($!)
 port=$(wait_listening "$work/tls.log" https) || fail "TLS gateway did not start: $(tail -3 "$work/tls.log")"
-request=$(printf 'GET /api/session HTTP/1.1\r\nHost: 10.231.9.1:%s\r\nConnection: close\r\n\r\n' "$port")
-answer=$(printf '%s' "$request" | in_ns timeout 10 openssl s_client -quiet -connect "10.231.9.1:$port" \
+request() { printf 'GET /api/session HTTP/1.1\r\nHost: 10.231.9.1:%s\r\nConnection: close\r\n\r\n' "$port"; }
+answer=$(request | in_ns timeout 10 openssl s_client -quiet -ign_eof -connect "10.231.9.1:$port" \
   -CAfile "$work/certs/tls_ca.pem" -verify_return_error -verify_ip 10.231.9.1 2>"$work/s_client.err")
-[[ "$answer" == "HTTP/1.1 200 OK"* ]] || fail "TLS client got: ${answer:0:80} / $(tail -2 "$work/s_client.err")"
+[[ "$answer" == "HTTP/1.1 200 OK"* ]] || fail "TLS client got: ${answer:0:80} / $(cat "$work/s_client.err") / $(tail -3 "$work/tls.log")"
 echo "ok: a TLS client trusting the test CA is served on https://10.231.9.1:$port"
-plain=$(in_ns timeout 5 bash -c "exec 3<>/dev/tcp/10.231.9.1/$port && printf '%s' \"\$1\" >&3 && timeout 3 cat <&3" _ "$request" 2>/dev/null | head -c 200 | tr -d '\0')
+plain=$(in_ns timeout 5 bash -c "exec 3<>/dev/tcp/10.231.9.1/$port && printf 'GET /api/session HTTP/1.1\r\nHost: x\r\n\r\n' >&3 && timeout 3 cat <&3" 2>/dev/null | head -c 200 | tr -d '\0')
 [[ "$plain" != *"HTTP/1.1 200"* && "$plain" != *"session"* ]] || fail "a plaintext request was answered: $plain"
 grep -q "TLS handshake refused" "$work/tls.log" || fail "the plaintext attempt is not logged as a refused TLS handshake"
 echo "ok: a plaintext request to the TLS port got no HTTP answer (logged: $(grep -o 'TLS handshake refused.*' "$work/tls.log" | head -1))"
