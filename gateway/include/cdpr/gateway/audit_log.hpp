@@ -26,9 +26,9 @@ struct AuditRecord {
   std::uint64_t session_id = 0; // WebSocket connection id (0: an HTTP request)
 };
 
-// The append-only audit trail: one JSON object per line,
-//   {"time":"2026-01-31T12:00:00.123Z","command":"safety.reset","answer":"refused",
-//    "reason":"...","detail":"","role":"operator","name":"olga","address":"10.0.0.7:53122","session":4}
+// The append-only audit trail: one JSON object per line (keys in alphabetical order),
+//   {"address":"10.0.0.7:53122","answer":"refused","command":"safety.reset","detail":"","name":"olga",
+//    "reason":"...","role":"operator","session":4,"time":"2026-01-31T12:00:00.123Z"}
 // Written with O_APPEND (mode 0600) and flushed per line. When a line would take the file past
 // `max_file_bytes` it is rotated first: file -> file.1 -> ... -> file.<max_files> (the oldest is
 // deleted), so the trail takes at most (max_files + 1) * max_file_bytes. Thread-safe. A write
