@@ -10,7 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   cyclonedds-dev cyclonedds-tools
-  libboost-dev
+  libboost-dev libssl-dev
   libsystemd-dev dpkg-dev
   libpng-dev libzstd-dev liblz4-dev
   openssl iproute2 procps
