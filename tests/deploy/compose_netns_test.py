@@ -216,9 +216,21 @@ def map_paths(value, mapping):
     return value
 
 
+# The gateway speaks TLS in compose (the gateway_tls_* secrets): the client wraps its socket with a
+# context that trusts only the test's own certificate (CA_FILE, set by main()).
+CA_FILE = None
+
+
+def tls_wrap(address):
+    return ("import ssl\n"
+            f"ctx=ssl.create_default_context(cafile={CA_FILE!r})\n"
+            "ctx.check_hostname=False\n"
+            f"s=ctx.wrap_socket(s,server_hostname='{address}')\n")
+
+
 def http_get(ns, address, port, path="/"):
     script = ("import socket,sys\n"
-              f"s=socket.create_connection(('{address}',{port}),timeout=5)\n"
+              f"s=socket.create_connection(('{address}',{port}),timeout=5)\n" + tls_wrap(address) +
               f"s.sendall(b'GET {path} HTTP/1.1\\r\\nHost: {address}\\r\\nConnection: close\\r\\n\\r\\n')\n"
               "data=b''\n"
               "while True:\n"
@@ -233,7 +245,7 @@ def websocket_first_message(ns, address, port, token):
     """Upgrade with the token and the Foxglove subprotocol; print the status line and the first text frame."""
     key = base64.b64encode(os.urandom(16)).decode()
     script = ("import socket,sys,json\n"
-              f"s=socket.create_connection(('{address}',{port}),timeout=10)\n"
+              f"s=socket.create_connection(('{address}',{port}),timeout=10)\n" + tls_wrap(address) +
               f"s.sendall(('GET /?token={token} HTTP/1.1\\r\\nHost: {address}:{port}\\r\\nUpgrade: websocket\\r\\n'\n"
               f"  'Connection: Upgrade\\r\\nSec-WebSocket-Key: {key}\\r\\nSec-WebSocket-Version: 13\\r\\n'\n"
               "  'Sec-WebSocket-Protocol: foxglove.websocket.v1\\r\\n\\r\\n').encode())\n"
@@ -285,7 +297,18 @@ def main():
     with open(tokens_file, "w") as f:
         f.write(f"operator operator {operator_token}\nmaintainer maintainer {os.urandom(16).hex()}\n")
     os.chmod(tokens_file, 0o600)
-    env = dict(os.environ, CELL=CELL, CDPR_GATEWAY_TOKENS=tokens_file)
+    # The gateway's TLS certificate and key (compose's gateway_tls_* secrets), self-signed here.
+    global CA_FILE
+    tls_cert, tls_key = os.path.join(work, "gateway-cert.pem"), os.path.join(work, "gateway-key.pem")
+    made = run(["openssl", "req", "-x509", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1", "-nodes",
+                "-days", "2", "-subj", "/CN=gateway", "-addext", "subjectAltName=DNS:gateway",
+                "-keyout", tls_key, "-out", tls_cert], timeout=60)
+    if made.returncode != 0:
+        raise Failure(f"openssl could not make the test certificate: {made.stderr.strip()}")
+    os.chmod(tls_key, 0o600)
+    CA_FILE = tls_cert
+    env = dict(os.environ, CELL=CELL, CDPR_GATEWAY_TOKENS=tokens_file, CDPR_GATEWAY_TLS_CERT=tls_cert,
+               CDPR_GATEWAY_TLS_KEY=tls_key)
     rendered = run([compose_tool, "-f", os.path.join(options.source, "deploy", "compose.yaml"), "config"], env=env,
                    timeout=120)
     if rendered.returncode != 0:
@@ -401,7 +424,7 @@ def main():
         lines = ws.stdout.splitlines()
         if len(lines) < 3 or " 101 " not in lines[0] or lines[1] != "1" or json.loads(lines[2]).get("op") != "serverInfo":
             raise Failure(f"Foxglove WebSocket from the client namespace: {ws.stdout[:400]!r} {ws.stderr[-300:]}")
-        print(f"2. HMI page (HTTP 200) and Foxglove WebSocket (101, serverInfo) on {gateway_address}:{port} "
+        print(f"2. HMI page (HTTPS 200) and Foxglove WebSocket over TLS (101, serverInfo) on {gateway_address}:{port} "
               "from the client namespace")
 
         # 3. A program runs. Realtime pacing on a shared machine: a deadline miss (a stalled

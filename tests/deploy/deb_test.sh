@@ -78,7 +78,12 @@ grep -q '^cdpr:x:[0-9]*:[0-9]*:' "$root/etc/passwd" || fail "postinst did not cr
 uid=$(awk -F: '$1 == "cdpr" { print $3 }' "$root/etc/passwd")
 [[ "$uid" -lt 1000 ]] || fail "cdpr is not a system user (uid $uid)"
 cmp -s "$root/etc/cdpr/cell.textproto" "$source/deploy/cells/romp.textproto" || fail "/etc/cdpr/cell.textproto is not the ROMP cell"
-[[ "$(stat -c %a "$root/etc/cdpr/gateway.tokens")" == 640 ]] || fail "gateway.tokens is not mode 0640"
+[[ "$(stat -c %a "$root/etc/cdpr/gateway.tokens")" == 600 ]] || fail "gateway.tokens is not mode 0600 (the gateway refuses a token file others can read)"
+[[ "$(stat -c %u "$root/etc/cdpr/gateway.tokens")" == "$uid" ]] || fail "gateway.tokens is not owned by cdpr (the gateway runs as cdpr)"
+[[ -f "$root/etc/cdpr/tls/cert.pem" && "$(stat -c %a "$root/etc/cdpr/tls/key.pem")" == 600 ]] ||
+  fail "no gateway TLS certificate /etc/cdpr/tls/cert.pem with a 0600 key"
+openssl x509 -in "$root/etc/cdpr/tls/cert.pem" -noout -checkend 86400 >/dev/null || fail "the gateway TLS certificate does not parse or expires within a day"
+grep -q '^CDPR_GATEWAY_TLS_CERT=/etc/cdpr/tls/cert.pem$' "$root/etc/cdpr/cdpr.env" || fail "cdpr.env does not give the gateway its TLS certificate"
 [[ $(grep -cE '^(operator|maintainer|viewer) [a-z]+ [0-9a-f]{48}$' "$root/etc/cdpr/gateway.tokens") -eq 3 ]] ||
   fail "gateway.tokens has not three random tokens"
 [[ -f "$root/etc/cdpr/cdpr.env" ]] || fail "no /etc/cdpr/cdpr.env"
