@@ -138,7 +138,19 @@ test("FoxgloveClient over WSS with the test CA decodes every channel", async () 
       }),
       "a message on every channel over WSS",
     );
-    assert.deepEqual([...decoded.keys()].sort(), ["/cell/geometry", "/cell/parts", "/cell/program", "/cell/snapshot", "/gateway/session"]);
+    assert.deepEqual([...decoded.keys()].sort(), [
+      "/cell/geometry",
+      "/cell/motion",
+      "/cell/parts",
+      "/cell/pose_estimate",
+      "/cell/pose_setpoint",
+      "/cell/program",
+      "/cell/safety",
+      "/cell/scene",
+      "/cell/snapshot",
+      "/gateway/session",
+      "/tf",
+    ]);
     assert.equal(decoded.get("/cell/snapshot").cables.length, 8);
     assert.equal(decoded.get("/cell/geometry").cell_name, "romp");
     assert.equal(decoded.get("/gateway/session").user_name, "olga");

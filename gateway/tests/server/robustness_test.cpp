@@ -198,7 +198,9 @@ using SlowClientTest = GatewayFixture;
 TEST_F(SlowClientTest, SlowClientIsDroppedWithoutStallingOthers) {
   GatewayOptions options;
   options.snapshot_rate = 50.0;
-  options.limits.max_send_queue_bytes = 64 * 1024;
+  // Above what a client is sent at once on connecting (serverInfo, the advertise of every channel
+  // with its schema, the Foxglove well-known ones included), far below 40 kB snapshots at 100 Hz.
+  options.limits.max_send_queue_bytes = 1024 * 1024;
   SyntheticCellSource::Options source_options;
   source_options.snapshot_rate = 100.0;
   source_options.plate_count = 400; // ~40 kB snapshots: 2 MB/s towards each client

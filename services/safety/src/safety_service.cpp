@@ -232,6 +232,11 @@ struct SafetyService::Impl {
   std::array<bool, kSafetyServiceCount> service_known{};
   std::array<ServiceInput, kSafetyServiceCount> status_services{};  // from ServiceStatus / liveliness alone
   std::array<bool, kSafetyServiceCount> service_vouched{};  // liveliness lapsed, output on time
+  // A supervised service whose ServiceStatus now comes from another process (pid): it was lost and
+  // replaced, however fast (a paced cell waits up to 200 ms for an answer, and a restart can fit in
+  // that): lost for the next evaluation, so its cause is latched like any other loss.
+  std::array<std::int32_t, kSafetyServiceCount> service_pid{};
+  std::array<bool, kSafetyServiceCount> service_restarted{};
   std::array<std::uint64_t, kSafetyServiceCount> service_writer{};    // publication handle
   std::array<std::int64_t, kSafetyServiceCount> service_status_wall_ns{};  // last ServiceStatus [ns]
   std::optional<EmergencyStopRequest> pending_estop;  // received before the first DriveState
@@ -369,6 +374,14 @@ void SafetyService::Impl::take_services() {
       s.alive = status_infos[k].instance_state == dds::InstanceState::alive && st.state != cdpr_LIFECYCLE_STOPPING &&
                 st.state != cdpr_LIFECYCLE_FINISHED;
       s.fault = st.state == cdpr_LIFECYCLE_FAULT;
+      if (service_pid[i] != 0 && st.pid != 0 && st.pid != service_pid[i]) {
+        service_restarted[i] = true;
+        if (supervised[i]) {
+          spdlog::error("safety: service {} ({}) restarted: pid {} -> {}: lost", kServiceWords[i], name, service_pid[i],
+                        st.pid);
+        }
+      }
+      if (st.pid != 0) service_pid[i] = st.pid;
       service_instance[i] = status_infos[k].instance_handle;
       service_writer[i] = status_infos[k].publication_handle;
       service_status_wall_ns[i] = runtime::monotonic_now_ns();
@@ -449,6 +462,12 @@ void SafetyService::Impl::corroborate_services() {
   // without a per-cycle output (gateway) liveliness alone decides.
   for (std::size_t i = 0; i < kSafetyServiceCount; ++i) {
     ServiceInput next = status_services[i];
+    if (service_restarted[i]) {
+      next.alive = false;  // a new process is not the one that was supervised
+      service_vouched[i] = false;
+      input.services[i] = next;
+      continue;
+    }
     const bool vouched = !next.alive && output_on_time(i);
     if (vouched) next.alive = true;
     if (vouched != service_vouched[i] && supervised[i]) {
@@ -722,6 +741,7 @@ void SafetyService::Impl::evaluate(bool drive_state_lost) {
   if (machine.update(input, output) != SafetyUpdateStatus::kOk) {
     force_publish = true;  // FAULT (logged in after_update)
   }
+  service_restarted.fill(false);  // the loss of a replaced process was evaluated (and latched)
   input.requests = {};
   input.topics[static_cast<std::size_t>(SafetyTopic::kDriveState)].deadline_missed = false;
   // Samples are news once: request and timer updates in between see no new sample.
