@@ -127,6 +127,9 @@ if status != 0 or not report["completed"] or report["end_reason"] != "duration r
 events = report["safety_events"]
 normal_seen = False
 for e in events:
+    # The STO of the services' shutdown after the duration is the end of the run, not a stop.
+    if e["time_s"] >= report["drive_time_s"] and "safety supervision was shut down" in e["text"]:
+        continue
     if e["text"].startswith("NORMAL"):
         normal_seen = True
     elif normal_seen:
