@@ -59,7 +59,11 @@ class Rig {
  public:
   explicit Rig(const std::string& cell_name)
       : cell(test::cell(cell_name)), env(cell_name), group(env.group_options()) {
-    group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 200}));
+    // cdpr-trajectory is a lockstep follower: one setpoint per cycle however loaded the machine (a
+    // service that skipped a cycle would leave the cycle before a stop unseen).
+    group.start(sim_process(env, {.mode = "lockstep",
+                                  .lockstep_timeout_ms = 200,
+                                  .extra = {"--lockstep-follow", "setpoint", "--lockstep-follow-timeout-ms", "200"}}));
     if (cell.force_sensors.present) {
       group.start(env.service("control", {"--architecture", "PCE", "--known-mass", std::to_string(cell.platform.mass)}));
     } else {
@@ -530,7 +534,15 @@ TEST(TrajectoryService, RowcSafetyStoppingUsesTheStopProfileAndRefusesStartUntil
   // The service plans the stop from its last PROGRAM setpoint (speed and acceleration along the path):
   // that may still be on the ramp to the feed when STOPPING arrives.
   ASSERT_EQ(rig.stop_from.mode, cdpr_MOTION_MODE_PROGRAM);
-  ASSERT_EQ(rig.stop_from.cycle + 1, rig.stop_first_cycle) << "the setpoint before the stop was not seen";
+  ASSERT_EQ(rig.stop_from.cycle + 1, rig.stop_first_cycle)
+      << "the setpoint before the stop was not seen; cycles seen before the first STOPPING one: "
+      << ::testing::PrintToString([&] {
+           std::vector<std::uint64_t> seen;
+           for (std::uint64_t c = rig.stop_first_cycle - 5; c < rig.stop_first_cycle; ++c) {
+             if (rig.setpoint_by_cycle.contains(c)) seen.push_back(c);
+           }
+           return seen;
+         }());
   const Vec3 v_from = linear(rig.stop_from.twist);
   const double v_stop = v_from.norm();
   const double a_stop = v_from.normalized().dot(linear(rig.stop_from.acceleration));

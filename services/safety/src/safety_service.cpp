@@ -232,6 +232,11 @@ struct SafetyService::Impl {
   std::array<bool, kSafetyServiceCount> service_known{};
   std::array<ServiceInput, kSafetyServiceCount> status_services{};  // from ServiceStatus / liveliness alone
   std::array<bool, kSafetyServiceCount> service_vouched{};  // liveliness lapsed, output on time
+  // A loss that stood (liveliness lapsed and the output stopped): only a ServiceStatus sample of a
+  // live writer ends it, never the output alone. A restarted process publishes its per-cycle output
+  // before its first ServiceStatus (whose pid then latches the restart): vouching for it by its
+  // output would clear the cause in between and let a reset through that the restart undoes.
+  std::array<bool, kSafetyServiceCount> service_loss_stands{};
   // A supervised service whose ServiceStatus now comes from another process (pid): it was lost and
   // replaced, however fast (a paced cell waits up to 200 ms for an answer, and a restart can fit in
   // that): lost for the next evaluation, so its cause is latched like any other loss.
@@ -374,6 +379,7 @@ void SafetyService::Impl::take_services() {
       s.alive = status_infos[k].instance_state == dds::InstanceState::alive && st.state != cdpr_LIFECYCLE_STOPPING &&
                 st.state != cdpr_LIFECYCLE_FINISHED;
       s.fault = st.state == cdpr_LIFECYCLE_FAULT;
+      if (s.alive) service_loss_stands[i] = false;
       if (service_pid[i] != 0 && st.pid != 0 && st.pid != service_pid[i]) {
         service_restarted[i] = true;
         if (supervised[i]) {
@@ -468,7 +474,9 @@ void SafetyService::Impl::corroborate_services() {
       input.services[i] = next;
       continue;
     }
-    const bool vouched = !next.alive && output_on_time(i);
+    const bool output_ok = output_on_time(i);
+    if (!next.alive && !output_ok) service_loss_stands[i] = true;
+    const bool vouched = !next.alive && output_ok && !service_loss_stands[i];
     if (vouched) next.alive = true;
     if (vouched != service_vouched[i] && supervised[i]) {
       if (vouched) {
