@@ -163,17 +163,16 @@ bool ServiceHost::wait_for_stop(std::chrono::nanoseconds timeout) const {
 }
 
 void ServiceHost::set_pacing(const PacingStatus& pacing) noexcept {
-  const std::lock_guard lock(mutex_);
-  pacing_ = pacing;
+  pacing_realtime_factor_.store(pacing.realtime_factor, std::memory_order_relaxed);
+  pacing_longest_stall_ns_.store(pacing.longest_stall_ns, std::memory_order_relaxed);
+  pacing_stalls_.store(pacing.stalls, std::memory_order_relaxed);
 }
 
 void ServiceHost::publish_status() {
   std::string message;
-  PacingStatus pacing;
   {
     const std::lock_guard lock(mutex_);
     message = message_;
-    pacing = pacing_;
   }
   const CycleStatisticsSnapshot stats = statistics_.snapshot();
   cdpr_ServiceStatus status{};
@@ -190,9 +189,9 @@ void ServiceHost::publish_status() {
   status.compute_p50_ns = stats.p50_ns;
   status.compute_p99_ns = stats.p99_ns;
   status.compute_max_ns = stats.max_ns;
-  status.realtime_factor = pacing.realtime_factor;
-  status.longest_stall_ns = pacing.longest_stall_ns;
-  status.stalls = pacing.stalls;
+  status.realtime_factor = pacing_realtime_factor_.load(std::memory_order_relaxed);
+  status.longest_stall_ns = pacing_longest_stall_ns_.load(std::memory_order_relaxed);
+  status.stalls = pacing_stalls_.load(std::memory_order_relaxed);
   if (status_writer_.write(status) != dds::WriteResult::ok) {
     spdlog::warn("{}: writing ServiceStatus failed", settings_.name);
   }

@@ -123,7 +123,7 @@ class ServiceHost {
 
   // [us] systemd watchdog period of this process (WATCHDOG_USEC); 0 when there is none.
   [[nodiscard]] std::uint64_t watchdog_usec() const noexcept { return watchdog_usec_; }
-  // Pacing figures reported in ServiceStatus (the simulated drives only). Allocation-free.
+  // Pacing figures reported in ServiceStatus (the simulated drives only). Lock- and allocation-free.
   void set_pacing(const PacingStatus& pacing) noexcept;
 
   // Ends the service: STOPPING (unless FAULT) then FINISHED, published and delivered (bounded
@@ -145,6 +145,11 @@ class ServiceHost {
   std::atomic<bool> was_fault_{false};
   std::atomic<std::uint64_t> last_cycle_{0};
   std::atomic<std::uint64_t> cycle_marks_{0};  // set_last_cycle calls (the watchdog's heartbeat)
+  // PacingStatus, one atomic per figure: set from the paced cycle loop without a lock (a status
+  // may combine figures of two adjacent updates; each figure is whole).
+  std::atomic<double> pacing_realtime_factor_{0.0};
+  std::atomic<std::int64_t> pacing_longest_stall_ns_{0};
+  std::atomic<std::uint64_t> pacing_stalls_{0};
   bool notify_{false};                         // NOTIFY_SOCKET is set
   bool ready_notified_{false};                 // READY=1 sent (guarded by mutex_)
   std::uint64_t watchdog_usec_{0};             // [us] WATCHDOG_USEC for this process, 0: none
@@ -161,7 +166,6 @@ class ServiceHost {
   mutable std::mutex mutex_;              // guards message_, publish_now_, finished_, thread wake-ups
   mutable std::condition_variable wake_;  // status thread and wait_for_stop
   std::string message_;
-  PacingStatus pacing_{};
   bool publish_now_{false};
   bool finished_{false};
   bool stop_thread_{false};
