@@ -5,8 +5,8 @@
 # browser of the HMI tests and docker-compose), a Release build without tests or benchmarks, then
 # `cmake --install` into /opt/cdpr (bin/, share/cdpr/{cells,cyclonedds,programs,security,hmi}).
 # Stage "runtime": bookworm-slim with only the shared libraries the executables link (the Depends
-# that dpkg-shlibdeps finds for the Debian package, docs/install.md) and the installed tree: no
-# compiler, no headers, no sources.
+# that dpkg-shlibdeps finds for the Debian package, docs/install.md; deploy.deb checks that this
+# list covers them) and the installed tree: no compiler, no headers, no sources.
 FROM debian:bookworm AS build
 
 ENV DEBIAN_FRONTEND=noninteractive \
@@ -28,6 +28,7 @@ ENV DEBIAN_FRONTEND=noninteractive \
 RUN apt-get update -qq \
  && apt-get install -y -qq --no-install-recommends \
       libddsc0debian libprotobuf32 libspdlog1.10 libfmt9 libsystemd0 libstdc++6 \
+      libssl3 libzstd1 liblz4-1 libpng16-16 \
  && rm -rf /var/lib/apt/lists/* \
  && mkdir -p /etc/cdpr /var/lib/cdpr/run
 COPY --from=build /opt/cdpr /opt/cdpr

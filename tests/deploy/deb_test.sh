@@ -4,6 +4,7 @@
 #   1. cdpr_<version>_amd64.deb exists; `dpkg-deb -I`: Depends from dpkg-shlibdeps (Cyclone DDS,
 #      protobuf, spdlog, fmt, libsystemd, libstdc++), the maintainer scripts; `dpkg-deb -c`: the
 #      executables in /usr/bin, the units in /usr/lib/systemd/system, share/cdpr, the CMake package;
+#      the runtime stage of deploy/Dockerfile installs each library package of those Depends;
 #   2. `dpkg --root ROOT --force-script-chrootless` installs it (postinst runs with DPKG_ROOT=ROOT):
 #      the cdpr system user in ROOT/etc/passwd, ROOT/etc/cdpr/{cell.textproto,gateway.tokens,cdpr.env},
 #      ROOT/var/lib/cdpr/run owned by cdpr;
@@ -39,6 +40,24 @@ echo "Depends: $depends"
 for dependency in libddsc0debian libprotobuf libspdlog libfmt libsystemd0 libstdc++6 libc6 adduser; do
   [[ "$depends" == *"$dependency"* ]] || fail "Depends lacks $dependency (dpkg-shlibdeps): $depends"
 done
+# 1b. The container image's runtime stage (deploy/Dockerfile, which cannot be built without a Docker
+#     daemon) installs every library package the executables need: each Depends of the package
+#     (dpkg-shlibdeps) is in its apt-get install list, or provided by one in it (libspdlog1.10
+#     provides libspdlog1.10-fmt9), or essential in bookworm-slim; adduser, passwd and openssl serve
+#     the maintainer scripts, which the image does not run.
+#     The list: the lines after the runtime stage's `apt-get install`, up to the next `&&`.
+runtime_packages=$(awk '/^FROM .* AS runtime/ { runtime = 1 } runtime && /apt-get install/ { list = 1; next }
+    list && /^ *&&/ { list = 0 } list' "$source/deploy/Dockerfile" | tr -d '\\' | tr ' ' '\n' |
+  grep -E '^[a-z0-9][a-z0-9.+-]+$' | sort -u)
+[[ -n "$runtime_packages" ]] || fail "no apt-get install list in the runtime stage of deploy/Dockerfile"
+provided=$(for package in $runtime_packages; do dpkg-query -W -f '${Provides}\n' "$package" 2>/dev/null; done |
+  tr ',' '\n' | sed 's/ *(.*//; s/^ *//')
+for dependency in $(echo "$depends" | tr ',' '\n' | sed 's/|.*//; s/(.*//; s/ //g'); do
+  case "$dependency" in adduser | passwd | openssl | libc6 | libgcc-s1) continue ;; esac
+  grep -qx "$dependency" <<<"$runtime_packages" || grep -qx "$dependency" <<<"$provided" ||
+    fail "deploy/Dockerfile's runtime stage does not install $dependency (a Depends of the package: $depends)"
+done
+echo "deploy/Dockerfile runtime stage installs every library of Depends: $(echo $runtime_packages)"
 [[ "$(dpkg-deb -f "$deb" Package)" == cdpr ]] || fail "Package is not cdpr"
 [[ "$(dpkg-deb -f "$deb" Architecture)" == amd64 ]] || fail "Architecture is not amd64"
 for script in postinst prerm postrm; do

@@ -28,17 +28,19 @@ add_test(NAME soak.rowc_cleaning_realtime
 # `bash tests/soak/soak_test.sh build/services/launcher/cdpr-launch /tmp/soak 600 [timer_jitter]`.
 set_tests_properties(soak.rowc_cleaning_realtime PROPERTIES LABELS soak TIMEOUT 1200 RUN_SERIAL TRUE DISABLED TRUE)
 
-# Paced (deploy/run's default): an ordinary, loaded machine must keep the cell up. One whole cell at
-# a time (cell_stack), so the run measures the cell, not two cells fighting for two cores.
+# Paced (deploy/run's default): an ordinary, loaded machine must keep the cell up, so the paced
+# soaks run beside the other tests, whole lockstep cells included (a paced cell takes about half a
+# core; its wall-clock minutes would otherwise hold the cell_stack lock and idle a core). One paced
+# soak at a time (paced_soak), each started first (COST), so that their minutes overlap the rest.
 add_test(NAME soak.romp_test_trajectory_m1_paced
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.sh $<TARGET_FILE:cdpr-launch> ${CMAKE_CURRENT_BINARY_DIR}
                  ${CDPR_PACED_SOAK_SECONDS} ${soak_jitter})
 set_tests_properties(soak.romp_test_trajectory_m1_paced PROPERTIES LABELS "soak;paced" TIMEOUT 900
-                     RESOURCE_LOCK cell_stack
+                     RESOURCE_LOCK paced_soak COST 1000
                      ENVIRONMENT "CDPR_SOAK_CELL=romp;CDPR_SOAK_PROGRAM=romp-test-trajectory;CDPR_SOAK_LOAD=M1;CDPR_SOAK_PACING=paced;CDPR_SOAK_RT_PRIORITY=0")
 add_test(NAME soak.rowc_cleaning_paced
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.sh $<TARGET_FILE:cdpr-launch> ${CMAKE_CURRENT_BINARY_DIR}
                  ${CDPR_PACED_SOAK_SECONDS} ${soak_jitter})
 set_tests_properties(soak.rowc_cleaning_paced PROPERTIES LABELS "soak;paced" TIMEOUT 900
-                     RESOURCE_LOCK cell_stack
+                     RESOURCE_LOCK paced_soak COST 1000
                      ENVIRONMENT "CDPR_SOAK_CELL=rowc;CDPR_SOAK_PROGRAM=rowc-cleaning;CDPR_SOAK_PACING=paced;CDPR_SOAK_TENSION_BOUNDS=1;CDPR_SOAK_RT_PRIORITY=0")
