@@ -35,12 +35,12 @@ set_tests_properties(soak.rowc_cleaning_realtime PROPERTIES LABELS soak TIMEOUT 
 add_test(NAME soak.romp_test_trajectory_m1_paced
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.sh $<TARGET_FILE:cdpr-launch> ${CMAKE_CURRENT_BINARY_DIR}
                  ${CDPR_PACED_SOAK_SECONDS} ${soak_jitter})
-set_tests_properties(soak.romp_test_trajectory_m1_paced PROPERTIES LABELS "soak;paced" TIMEOUT 900
+set_tests_properties(soak.romp_test_trajectory_m1_paced PROPERTIES LABELS "soak;paced" TIMEOUT 1000
                      RESOURCE_LOCK paced_soak COST 1000
                      ENVIRONMENT "CDPR_SOAK_CELL=romp;CDPR_SOAK_PROGRAM=romp-test-trajectory;CDPR_SOAK_LOAD=M1;CDPR_SOAK_PACING=paced;CDPR_SOAK_RT_PRIORITY=0")
 add_test(NAME soak.rowc_cleaning_paced
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.sh $<TARGET_FILE:cdpr-launch> ${CMAKE_CURRENT_BINARY_DIR}
                  ${CDPR_PACED_SOAK_SECONDS} ${soak_jitter})
-set_tests_properties(soak.rowc_cleaning_paced PROPERTIES LABELS "soak;paced" TIMEOUT 900
+set_tests_properties(soak.rowc_cleaning_paced PROPERTIES LABELS "soak;paced" TIMEOUT 1000
                      RESOURCE_LOCK paced_soak COST 1000
                      ENVIRONMENT "CDPR_SOAK_CELL=rowc;CDPR_SOAK_PROGRAM=rowc-cleaning;CDPR_SOAK_PACING=paced;CDPR_SOAK_TENSION_BOUNDS=1;CDPR_SOAK_RT_PRIORITY=0")

@@ -78,13 +78,18 @@ service_pids() {
 rss_kib() { awk '/^VmRSS:/ {print $2}' "/proc/$1/status" 2>/dev/null || echo 0; }
 
 warmup=$((seconds / 10 < 60 ? seconds / 10 : 60))
-deadline=$((SECONDS + seconds + 180))   # wall-clock bound: drive time + start-up and stop margin
+# Wall-clock bound: drive time + start-up and stop margin. Paced, a loaded machine slows the drive
+# clock (measured: a real-time factor of 0.56 at a load of 12-15 on 2 cores, with no stop), so the
+# bound allows a factor down to 0.25; the factor reached is in the summary.
+wall_bound=$((seconds + 180))
+[[ "$pacing" == paced ]] && wall_bound=$((4 * seconds + 180))
+deadline=$((SECONDS + wall_bound))
 start_wall=$SECONDS
 max_disk=0
 printf 'wall_s\tpid\tservice\trss_kib\n' >"$samples"
 while kill -0 "$launcher" 2>/dev/null; do
   if ((SECONDS > deadline)); then
-    echo "soak: FAIL: the run did not end within $((seconds + 180)) s of wall time"
+    echo "soak: FAIL: the run did not end within $wall_bound s of wall time"
     exit 1
   fi
   elapsed=$((SECONDS - start_wall))
