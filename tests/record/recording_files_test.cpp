@@ -59,7 +59,7 @@ TEST(ProtobufSchema, FileDescriptorSetHoldsRecordingProto) {
   std::set<std::string> names;
   for (const auto& m : set.file(0).message_type()) names.insert(m.name());
   for (const char* expected : {"DriveState", "CableTension", "PlatformSetpoint", "ControlStatus", "PayloadEstimate",
-                               "PoseEstimate", "SafetyState", "MotionStatus", "SimTruth"}) {
+                               "PoseEstimate", "SafetyState", "MotionStatus", "SimTruth", "AuditRecord"}) {
     EXPECT_TRUE(names.count(expected)) << expected;
   }
 }
@@ -252,7 +252,7 @@ TEST(RecorderOptions, BadFlagsNameTheOptionAndValue) {
   EXPECT_THROW(validate_options(options), std::invalid_argument);
   options = {};
   EXPECT_NO_THROW(validate_options(options));
-  EXPECT_EQ(parse_topics(kDefaultTopics).size(), 9U);
+  EXPECT_EQ(parse_topics(kDefaultTopics).size(), 10U);
   const auto rotation = rotation_options(options, "romp");
   EXPECT_EQ(rotation.prefix, "cdpr-romp");
   EXPECT_EQ(rotation.max_file_bytes, 256ULL << 20);

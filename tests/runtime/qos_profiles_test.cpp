@@ -51,6 +51,15 @@ TEST(QosProfile, StatesForLateJoinersAreTransientLocalAndReliable) {
   }
 }
 
+TEST(QosProfile, AuditRecordsAreReliableVolatileWithADeepQueue) {
+  const auto profile = dds::profile_for(dds::TopicKind::audit_record, 500.0);
+  EXPECT_EQ(profile.reliability, dds::Reliability::reliable);
+  EXPECT_EQ(profile.durability, dds::Durability::volatile_);
+  EXPECT_EQ(profile.history, (dds::History{dds::HistoryKind::keep_last, dds::kAuditQueueDepth}));
+  EXPECT_EQ(dds::kAuditQueueDepth, 64);
+  EXPECT_EQ(dds::topic_name(dds::TopicKind::audit_record), "AuditRecord");
+}
+
 TEST(QosProfile, NoLivelinessLeaseIsShorterThan100Milliseconds) {
   for (const auto kind : dds::kAllTopicKinds) {
     const auto lease = dds::profile_for(kind, 2000.0).liveliness.lease;

@@ -64,7 +64,10 @@ std::uint64_t log_time_of(const dds::SampleInfo& info) {
 // The drive stamp of a sample.
 template <class T>
 std::uint64_t publish_time_of(const T& sample, const DriveClock& clock) {
-  if constexpr (requires { sample.stamp_ns; }) {
+  if constexpr (std::is_same_v<T, cdpr_AuditRecord>) {
+    (void)sample;  // its stamp_ns is wall clock, not drive time
+    return clock.known ? clock.stamp_of(clock.cycle) : 0;
+  } else if constexpr (requires { sample.stamp_ns; }) {
     return sample.stamp_ns > 0 ? static_cast<std::uint64_t>(sample.stamp_ns) : 0;
   } else {
     return clock.stamp_of(sample.cycle);
@@ -172,6 +175,7 @@ const google::protobuf::Descriptor* descriptor_of(const std::string& topic) {
   if (topic == "SafetyState") return recording::SafetyState::descriptor();
   if (topic == "MotionStatus") return recording::MotionStatus::descriptor();
   if (topic == "SimTruth") return recording::SimTruth::descriptor();
+  if (topic == "AuditRecord") return recording::AuditRecord::descriptor();
   return nullptr;
 }
 
@@ -186,6 +190,7 @@ std::unique_ptr<TopicChannel> make_channel(const std::string& topic, const runti
   if (topic == "SafetyState") return std::make_unique<TypedChannel<cdpr_SafetyState, recording::SafetyState>>(host, channel, record, fox);
   if (topic == "MotionStatus") return std::make_unique<TypedChannel<cdpr_MotionStatus, recording::MotionStatus>>(host, channel, record, fox);
   if (topic == "SimTruth") return std::make_unique<TypedChannel<cdpr_SimTruth, recording::SimTruth>>(host, channel, record, fox);
+  if (topic == "AuditRecord") return std::make_unique<TypedChannel<cdpr_AuditRecord, recording::AuditRecord>>(host, channel, record, fox);
   throw std::invalid_argument("--topics: unknown topic '" + topic + "'");
 }
 
@@ -207,7 +212,8 @@ void check_non_negative(double value, const char* option, const char* unit) {
 const std::vector<std::string>& supported_topics() {
   static const std::vector<std::string> topics{"DriveState",     "CableTension", "PlatformSetpoint",
                                                "ControlStatus",  "PayloadEstimate", "PoseEstimate",
-                                               "SafetyState",    "MotionStatus", "SimTruth"};
+                                               "SafetyState",    "MotionStatus", "SimTruth",
+                                               "AuditRecord"};
   return topics;
 }
 

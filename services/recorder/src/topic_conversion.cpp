@@ -147,4 +147,17 @@ void to_proto(const cdpr_SimTruth& in, recording::SimTruth& out) {
   out.set_attached_plate_id(in.attached_plate_id, strnlen(in.attached_plate_id, sizeof in.attached_plate_id));
 }
 
+void to_proto(const cdpr_AuditRecord& in, recording::AuditRecord& out) {
+  out.set_stamp_ns(in.stamp_ns);
+  out.set_time(text(in.time));
+  out.set_command(text(in.command));
+  out.set_answer(text(in.answer));
+  out.set_reason(text(in.reason));
+  out.set_detail(text(in.detail));
+  out.set_role(text(in.role));
+  out.set_name(text(in.name));
+  out.set_address(text(in.address));
+  out.set_session(in.session);
+}
+
 }  // namespace cdpr::recorder

@@ -54,6 +54,9 @@ QosProfile profile_for(TopicKind kind, double rate_hz) {
     case TopicKind::io_state:
     case TopicKind::part_event:
       return state;
+    case TopicKind::audit_record:
+      request.history = History{HistoryKind::keep_last, kAuditQueueDepth};
+      return request;
     case TopicKind::safety_state:
       state.deadline = kSafetyStateDeadline;
       return state;

@@ -13,6 +13,9 @@
 //    stamp + (cycle - drive_cycle) * period).
 //  - Channel topics are the DDS topic names with a leading '/' ("/DriveState"), as Foxglove and
 //    the MCAP tools name topics.
+//  - AuditRecord (the gateway's audit trail, one message per line of its JSON-lines file): log_time
+//    = the record's wall-clock stamp (its source time stamp), publish_time = the drive stamp of the
+//    newest DriveState when it was taken (0 before the first), like the other channels' drive time.
 //  - Channel metadata: cell name, partition, cell rate and tension limits (used by `cdpr report`).
 //  - When PoseEstimate is recorded, the Foxglove channels /tf, /cell/scene, /cell/pose_estimate and
 //    /cell/pose_setpoint (foxglove.* well-known schemas, foxglove_track.hpp) at --foxglove-hz.
@@ -36,7 +39,7 @@ namespace cdpr::recorder {
 
 inline constexpr const char* kDefaultTopics =
     "DriveState,CableTension,PlatformSetpoint,ControlStatus,PayloadEstimate,PoseEstimate,SafetyState,"
-    "MotionStatus,SimTruth";
+    "MotionStatus,SimTruth,AuditRecord";
 inline constexpr int kReaderDepth = 1024;  // samples kept per topic reader (2 s at 500 Hz)
 
 struct RecorderOptions {

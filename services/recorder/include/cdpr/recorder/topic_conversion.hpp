@@ -3,6 +3,7 @@
 // The proto messages are reused by the caller (repeated fields keep their capacity), so after the
 // first sample a conversion does not allocate except for strings longer than any before.
 #include "cdpr/proto/recording.pb.h"
+#include "idl/dds/audit.h"
 #include "idl/dds/control.h"
 #include "idl/dds/drive.h"
 #include "idl/dds/estimation.h"
@@ -21,5 +22,6 @@ void to_proto(const cdpr_PoseEstimate& in, recording::PoseEstimate& out);
 void to_proto(const cdpr_ControlStatus& in, recording::ControlStatus& out);
 void to_proto(const cdpr_SafetyState& in, recording::SafetyState& out);
 void to_proto(const cdpr_SimTruth& in, recording::SimTruth& out);
+void to_proto(const cdpr_AuditRecord& in, recording::AuditRecord& out);
 
 }  // namespace cdpr::recorder

@@ -18,11 +18,13 @@
 // | PartEvent (keyed by id)       | reliable    | transient-local | keep-last 1   | -               | -                |
 // | SafetyState                   | reliable    | transient-local | keep-last 1   | 100 ms          | -                |
 // | ServiceStatus (keyed by name) | reliable    | transient-local | keep-last 1   | 500 ms          | automatic 250 ms |
+// | AuditRecord                   | reliable    | volatile        | keep-last 64  | -               | -                |
 //
 // Why: periodic data are reliable keep-last 1 (only the newest sample is ever repaired, a writer
 // never blocks on a slow reader, and lockstep does not lose cycles to a dropped datagram); requests
 // keep a short queue so a burst is not collapsed; states a late joiner must see are
-// transient-local. A writer offers and a reader requests the same profile, so they always match.
+// transient-local; the gateway's audit records keep a deeper queue (a burst of refusals is not
+// collapsed before the recorder takes it). A writer offers and a reader requests the same profile, so they always match.
 // Liveliness leases are never below kMinLivelinessLease (100 ms): shorter ones give false losses.
 // ServiceStatus is published every kServiceStatusPeriod; a killed process is seen as a liveliness
 // loss after the lease.
@@ -47,6 +49,7 @@ inline constexpr std::int64_t kDriveDeadlineCycles = 5;       // DriveState, Cab
 inline constexpr std::int64_t kSetpointDeadlineCycles = 5;    // PlatformSetpoint
 inline constexpr std::int64_t kPayloadDeadlineCycles = 25;    // PayloadEstimate (estimation may decimate)
 inline constexpr std::int32_t kRequestQueueDepth = 32;
+inline constexpr std::int32_t kAuditQueueDepth = 64;     // AuditRecord
 
 // Plain values of one topic's QoS, for inspection and tests.
 struct QosProfile {

@@ -10,6 +10,7 @@
 #include <string_view>
 
 #include "cdpr/runtime/dds/topic_kind.hpp"
+#include "idl/dds/audit.h"
 #include "idl/dds/control.h"
 #include "idl/dds/drive.h"
 #include "idl/dds/estimation.h"
@@ -65,6 +66,7 @@ CDPR_DDS_TOPIC_TRAITS(cdpr_ServiceStatus, service_status, false);
 CDPR_DDS_TOPIC_TRAITS(cdpr_SimTruth, sim_truth, true);
 CDPR_DDS_TOPIC_TRAITS(cdpr_SimCommand, sim_command, true);
 CDPR_DDS_TOPIC_TRAITS(cdpr_CalibrationTorque, calibration_torque, true);
+CDPR_DDS_TOPIC_TRAITS(cdpr_AuditRecord, audit_record, false);
 
 #undef CDPR_DDS_TOPIC_TRAITS
 
