@@ -25,8 +25,9 @@ std::string number(double value) {
 
 } // namespace
 
-std::string utc_timestamp_now() {
-  const auto now = std::chrono::system_clock::now();
+std::string utc_timestamp_now() { return utc_timestamp(std::chrono::system_clock::now()); }
+
+std::string utc_timestamp(std::chrono::system_clock::time_point now) {
   const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
   const std::time_t seconds = std::chrono::system_clock::to_time_t(now);
   std::tm utc{};
@@ -37,7 +38,8 @@ std::string utc_timestamp_now() {
   return text;
 }
 
-AuditLog::AuditLog(AuditOptions options) : options_(std::move(options)) {
+AuditLog::AuditLog(AuditOptions options, Forward forward)
+    : options_(std::move(options)), forward_(std::move(forward)) {
   const std::lock_guard lock(mutex_);
   open();
 }
@@ -70,12 +72,19 @@ void AuditLog::rotate() {
   open();
 }
 
-void AuditLog::record(const AuditRecord& record) {
-  nlohmann::json line{{"time", utc_timestamp_now()},  {"command", record.command}, {"answer", record.answer},
+void AuditLog::record(const AuditRecord& unstamped) {
+  AuditRecord record = unstamped;
+  const auto now = std::chrono::system_clock::now();
+  record.time = utc_timestamp(now);
+  record.stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()).count();
+  nlohmann::json line{{"time", record.time},  {"command", record.command}, {"answer", record.answer},
                       {"reason", record.reason},      {"detail", record.detail},   {"role", record.role},
                       {"name", record.name},          {"address", record.address}, {"session", record.session_id}};
   const std::string text = line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
   const std::lock_guard lock(mutex_);
+  if (forward_) {
+    forward_(record);
+  }
   try {
     if (size_ > 0 && size_ + text.size() > options_.max_file_bytes) {
       rotate();

@@ -29,11 +29,12 @@ std::optional<StaticFileResolver> make_resolver(const GatewayOptions& options) {
   return StaticFileResolver(*options.hmi_dir);
 }
 
-std::unique_ptr<AuditLog> make_audit(const GatewayOptions& options) {
+std::unique_ptr<AuditLog> make_audit(const GatewayOptions& options, CellBridge& bridge) {
   if (!options.audit) {
     return nullptr;
   }
-  return std::make_unique<AuditLog>(*options.audit);
+  return std::make_unique<AuditLog>(*options.audit,
+                                    [&bridge](const AuditRecord& record) { bridge.publish_audit(record); });
 }
 
 std::unique_ptr<ssl::context> make_tls(const GatewayOptions& options) {
@@ -82,7 +83,7 @@ std::unique_ptr<ssl::context> make_tls_context(const TlsOptions& options) {
 }
 
 ServerContext::ServerContext(GatewayOptions options_in, TokenStore tokens_in, CellBridge& bridge)
-    : options(std::move(options_in)), audit(make_audit(options)),
+    : options(std::move(options_in)), audit(make_audit(options, bridge)),
       router(bridge, options.teleop_lease_timeout, options.command_limits, audit.get()),
       files(make_resolver(options)), advertise_message(make_advertise_message()),
       sessions(options.limits.max_clients), logins(options.session_lifetime, options.max_login_sessions),

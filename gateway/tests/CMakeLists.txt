@@ -2,6 +2,7 @@
 #   gateway_unit_tests    pure pieces: tokens, rate limiter, lease, protocol codec, handshake policy,
 #                         static file resolution, command routing, golden messages
 #   gateway_server_tests  the real GatewayServer on an ephemeral loopback port, Beast clients
+#                         (tls_test.cpp: HTTPS/WSS with make-certs.sh's certificates, close_notify)
 #   gateway_node_client   @foxglove/ws-protocol FoxgloveClient against cdpr-gateway-test-server,
 #                         over WS and over WSS with the test CA of deploy/security/make-certs.sh
 #                         (needs `npm ci --prefix gateway/tests/node` once; skipped without it)
@@ -37,7 +38,11 @@ gtest_discover_tests(gateway_unit_tests TEST_PREFIX "gateway_unit." PROPERTIES L
 
 file(GLOB server_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/server/*_test.cpp)
 add_executable(gateway_server_tests ${server_sources})
-target_link_libraries(gateway_server_tests PRIVATE cdpr_gateway_test_support GTest::gtest_main)
+target_link_libraries(gateway_server_tests PRIVATE cdpr_gateway_test_support GTest::gtest_main
+                      OpenSSL::SSL OpenSSL::Crypto)
+# tls_test.cpp makes its certificates with the product's script.
+target_compile_definitions(gateway_server_tests PRIVATE
+                           CDPR_MAKE_CERTS="${PROJECT_SOURCE_DIR}/deploy/security/make-certs.sh")
 cdpr_target_warnings(gateway_server_tests)
 gtest_discover_tests(gateway_server_tests TEST_PREFIX "gateway_server." PROPERTIES LABELS gateway TIMEOUT 60 DISCOVERY_TIMEOUT 60)
 
@@ -70,7 +75,8 @@ endif()
 # The DDS bridge (gateway/dds):
 #   gateway_dds_unit_tests         snapshot assembly, geometry and path messages (no processes)
 #   gateway_dds_integration_tests  cdpr-sim + cdpr-control + cdpr-gateway --cell as processes, a
-#                                  WebSocket client and a DDS probe (needs the integration harness)
+#                                  WebSocket client and a DDS probe (needs the integration harness);
+#                                  cdpr-recorder recording the gateway's audit trail
 if(TARGET cdpr::gateway_dds)
   file(GLOB dds_unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dds/*_unit_test.cpp)
   if(dds_unit_sources)
@@ -85,10 +91,10 @@ if(TARGET cdpr::gateway_dds)
   if(dds_integration_sources AND TARGET cdpr::runtime_launch AND TARGET cdpr::sim_service AND TARGET cdpr-control)
     add_executable(gateway_dds_integration_tests ${dds_integration_sources})
     target_link_libraries(gateway_dds_integration_tests PRIVATE cdpr_integration_support cdpr_gateway_test_support
-                          cdpr_test_support GTest::gtest_main)
+                          cdpr_test_support cdpr::mcap GTest::gtest_main)
     target_compile_definitions(gateway_dds_integration_tests PRIVATE
                                CDPR_GATEWAY_EXECUTABLE="$<TARGET_FILE:cdpr-gateway>")
-    add_dependencies(gateway_dds_integration_tests cdpr-gateway cdpr-sim cdpr-control)
+    add_dependencies(gateway_dds_integration_tests cdpr-gateway cdpr-sim cdpr-control cdpr-recorder)
     cdpr_target_warnings(gateway_dds_integration_tests)
     gtest_discover_tests(gateway_dds_integration_tests TEST_PREFIX "gateway_dds." PROPERTIES LABELS "gateway;integration"
                          TIMEOUT 180 RESOURCE_LOCK cell_stack DISCOVERY_TIMEOUT 60)

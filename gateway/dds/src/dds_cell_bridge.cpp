@@ -63,6 +63,7 @@ struct DdsCellBridge::Impl {
   void start(gateway::CellDataSink& sink);
   void stop();
   CommandResult submit(const OperatorCommand& command);
+  void publish_audit(const gateway::AuditRecord& record);
 
   // Bridge thread.
   void run();
@@ -113,6 +114,8 @@ struct DdsCellBridge::Impl {
   dds::Writer<cdpr_IoCommand> io_writer;
   dds::Writer<cdpr_SafetyRequest> safety_writer;
   dds::Writer<cdpr_CalibrationTorque> calibration_writer;
+  dds::Writer<cdpr_AuditRecord> audit_writer;
+  std::atomic<bool> audit_write_failed{false};      // logged once
   dds::WaitSet waitset;
   SnapshotAssembler assembler;
 
@@ -199,6 +202,7 @@ DdsCellBridge::Impl::Impl(DdsBridgeOptions opts)
       io_writer(host.make_writer<cdpr_IoCommand>()),
       safety_writer(host.make_writer<cdpr_SafetyRequest>()),
       calibration_writer(host.make_writer<cdpr_CalibrationTorque>()),
+      audit_writer(host.make_writer<cdpr_AuditRecord>()),
       waitset(host.participant()),
       assembler(cell, SnapshotOptions{.pose_stale_cycles = static_cast<std::uint64_t>(cell.control.rate / 2.0),
                                       .tension_stale_cycles = 25}) {
@@ -786,11 +790,30 @@ CommandResult DdsCellBridge::Impl::submit(const OperatorCommand& command) {
   }
 }
 
+void DdsCellBridge::Impl::publish_audit(const gateway::AuditRecord& record) {
+  dds::OwnedSample<cdpr_AuditRecord> sample;
+  sample->stamp_ns = record.stamp_ns;
+  dds::assign_string(sample->time, record.time);
+  dds::assign_string(sample->command, record.command);
+  dds::assign_string(sample->answer, record.answer);
+  dds::assign_string(sample->reason, record.reason);
+  dds::assign_string(sample->detail, record.detail);
+  dds::assign_string(sample->role, record.role);
+  dds::assign_string(sample->name, record.name);
+  dds::assign_string(sample->address, record.address);
+  sample->session = record.session_id;
+  if (audit_writer.write(*sample, record.stamp_ns) != dds::WriteResult::ok && !audit_write_failed.exchange(true)) {
+    spdlog::error("gateway: AuditRecord write failed ({}): the audit file keeps the trail, recordings miss it",
+                  record.command);
+  }
+}
+
 DdsCellBridge::DdsCellBridge(DdsBridgeOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
 DdsCellBridge::~DdsCellBridge() { impl_->stop(); }
 void DdsCellBridge::start(gateway::CellDataSink& sink) { impl_->start(sink); }
 void DdsCellBridge::stop() { impl_->stop(); }
 CommandResult DdsCellBridge::submit(const OperatorCommand& command) { return impl_->submit(command); }
+void DdsCellBridge::publish_audit(const gateway::AuditRecord& record) { impl_->publish_audit(record); }
 const CellModel& DdsCellBridge::cell() const noexcept { return impl_->cell; }
 
 }  // namespace cdpr::gateway_dds

@@ -11,6 +11,8 @@
 // There is no cdpr-estimation / cdpr-trajectory here: the test stands in for trajectory with one
 // PlatformSetpoint at the true start pose (control holds it), so the snapshot's pose comes from
 // the setpoint (pose_source SETPOINT) and is checked against the simulation truth.
+// The audit trail: cdpr-recorder records every line of the gateway's --audit-log file as an
+// /AuditRecord message (DDS AuditRecord), read back from the MCAP file.
 
 #include <gtest/gtest.h>
 
@@ -20,6 +22,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -30,6 +33,8 @@
 #include "cdpr/integration/dds_probe.hpp"
 #include "cdpr/integration/test_environment.hpp"
 #include "cdpr/integration/test_summary.hpp"
+#include "cdpr/mcap/mcap_reader.hpp"
+#include "cdpr/proto/recording.pb.h"
 #include "cdpr/proto/hmi.pb.h"
 #include "cdpr/runtime/config/calibration_file.hpp"
 #include "cdpr/runtime/dds/owned_sample.hpp"
@@ -434,4 +439,119 @@ TEST(GatewayDdsBridge, AMaintainerRunsTheManualCalibrationOnTheHomeStops) {
 }
 
 }  // namespace
+TEST(GatewayDdsBridge, EveryAuditLineOfTheGatewayIsRecordedByTheRecorder) {
+  TestSummary summary;
+  TestEnvironment env("romp");
+  const auto tokens = env.log_directory() / "gateway.tokens";
+  std::ofstream(tokens) << "operator olga " << kOperatorToken << "\nmaintainer max " << kMaintainerToken << "\n";
+  std::filesystem::permissions(tokens, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+  const auto audit_file = env.log_directory() / "audit.jsonl";
+  std::filesystem::remove(audit_file);
+  const auto out = env.log_directory() / "recordings";
+  std::filesystem::remove_all(out);
+
+  // The recorder first, so it is there when the gateway's AuditRecord writer appears.
+  launch::ProcessGroup group(env.group_options());
+  group.start(env.service("recorder", {"--out", out.string(), "--topics", "AuditRecord", "--compression", "none"}));
+  auto ready = group.wait_ready({"recorder"}, kReadyTimeout);
+  ASSERT_TRUE(ready) << ready.message;
+  group.start(gateway_process(env, tokens, {"--audit-log", audit_file.string()}));
+  ready = group.wait_ready({"gateway"}, kReadyTimeout);
+  ASSERT_TRUE(ready) << ready.message;
+  DdsProbe probe(env);
+  auto audit_reader = probe.reader<cdpr_AuditRecord>(64);
+  ASSERT_TRUE(audit_reader.wait_for_writers(1, kDiscoveryTimeout)) << "no AuditRecord writer (gateway)";
+  const std::uint16_t port = gateway_port(group, 15s);
+  ASSERT_NE(port, 0) << "no 'listening on' line in the gateway log";
+
+  // A refused login, a connection, an e-stop (accepted), an operator's reset (refused: maintainer
+  // role) and a maintainer's reset.
+  gateway::testing::HttpRequestOptions wrong;
+  wrong.method = "POST";
+  wrong.target = "/api/session";
+  wrong.bearer = "not-a-token-of-this-cell";
+  EXPECT_EQ(gateway::testing::http_request(port, wrong).status, 401U);
+  Client op = connect(port, kOperatorToken);
+  ASSERT_TRUE(op.client);
+  ASSERT_TRUE(op.client->advertise(1, "/operator/safety", "cdpr.hmi.SafetyCommand"));
+  ASSERT_TRUE(op.client->publish(1, gateway::testing::example_safety_command(hmi::SAFETY_ACTION_ESTOP)));
+  ASSERT_TRUE(op.client->publish(1, gateway::testing::example_safety_command(hmi::SAFETY_ACTION_RESET)));
+  Client max = connect(port, kMaintainerToken);
+  ASSERT_TRUE(max.client);
+  ASSERT_TRUE(max.client->advertise(1, "/operator/safety", "cdpr.hmi.SafetyCommand"));
+  ASSERT_TRUE(max.client->publish(1, gateway::testing::example_safety_command(hmi::SAFETY_ACTION_RESET)));
+
+  // Wait until the audit file has the maintainer's reset (the last command), then stop the gateway
+  // (its last records written) and the recorder (its file closed).
+  std::vector<nlohmann::json> lines;
+  const auto read_lines = [&] {
+    lines.clear();
+    std::ifstream in(audit_file);
+    for (std::string line; std::getline(in, line);) lines.push_back(nlohmann::json::parse(line));
+  };
+  const auto has_maintainer_reset = [&] {
+    return std::any_of(lines.begin(), lines.end(), [](const nlohmann::json& l) {
+      return l.at("command") == "safety.reset" && l.at("name") == "max";
+    });
+  };
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  for (read_lines(); !has_maintainer_reset() && std::chrono::steady_clock::now() < deadline; read_lines()) {
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_TRUE(has_maintainer_reset()) << "the maintainer's reset is not in " << audit_file;
+  op.client.reset();
+  max.client.reset();
+  ASSERT_TRUE(group.stop("gateway"));
+  read_lines();
+  ASSERT_TRUE(group.stop("recorder"));
+
+  // The recording: one /AuditRecord message per line, in order, field for field.
+  std::vector<std::filesystem::path> files;
+  for (const auto& entry : std::filesystem::directory_iterator(out)) files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  ASSERT_FALSE(files.empty()) << "no recording in " << out;
+  std::vector<recording::AuditRecord> recorded;
+  std::vector<std::uint64_t> log_times;
+  for (const auto& file : files) {
+    const auto result = mcap::McapReader(file).read([&](const mcap::MessageView& m) {
+      if (m.channel.topic != "/AuditRecord") return;
+      EXPECT_EQ(m.channel.message_encoding, "protobuf");
+      ASSERT_NE(m.schema, nullptr);
+      EXPECT_EQ(m.schema->name, "cdpr.recording.AuditRecord");
+      recording::AuditRecord record;
+      ASSERT_TRUE(record.ParseFromArray(m.data.data(), static_cast<int>(m.data.size())));
+      recorded.push_back(record);
+      log_times.push_back(m.log_time);
+    });
+    EXPECT_TRUE(result.complete) << file;
+  }
+  summary["audit_lines"] = lines.size();
+  summary["recorded_audit_records"] = recorded.size();
+  ASSERT_EQ(recorded.size(), lines.size()) << "audit lines and recorded AuditRecord messages differ";
+  std::map<std::string, int> commands;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const auto& line = lines[i];
+    const auto& record = recorded[i];
+    EXPECT_EQ(record.time(), line.at("time")) << i;
+    EXPECT_EQ(record.command(), line.at("command")) << i;
+    EXPECT_EQ(record.answer(), line.at("answer")) << i;
+    EXPECT_EQ(record.reason(), line.at("reason")) << i;
+    EXPECT_EQ(record.detail(), line.at("detail")) << i;
+    EXPECT_EQ(record.role(), line.at("role")) << i;
+    EXPECT_EQ(record.name(), line.at("name")) << i;
+    EXPECT_EQ(record.address(), line.at("address")) << i;
+    EXPECT_EQ(record.session(), line.at("session").get<std::uint64_t>()) << i;
+    EXPECT_EQ(log_times[i], static_cast<std::uint64_t>(record.stamp_ns())) << i;
+    ++commands[record.command() + " " + record.answer() + " " + record.name()];
+  }
+  // Without cdpr-safety the cell answers the e-stop and the maintainer's reset itself (accepted or
+  // unavailable); the operator's reset is refused by the gateway (maintainer role).
+  EXPECT_EQ(commands["login refused "], 1) << "the wrong token's login";
+  EXPECT_EQ(commands["websocket.connect accepted olga"], 1);
+  EXPECT_EQ(commands["websocket.connect accepted max"], 1);
+  EXPECT_EQ(commands["safety.estop accepted olga"] + commands["safety.estop refused olga"], 1);
+  EXPECT_EQ(commands["safety.reset refused olga"], 1);
+  EXPECT_EQ(commands["safety.reset accepted max"] + commands["safety.reset refused max"], 1);
+}
+
 }  // namespace cdpr::integration

@@ -108,5 +108,36 @@ TEST(AuditCommandName, NamesEveryCommandKind) {
   EXPECT_EQ(audit_command_name(hmi::MagnetCommand{}), "magnets");
 }
 
+TEST_F(AuditLogTest, ForwardsEveryRecordStampedWithTheTimeOfItsLineInFileOrder) {
+  const auto file = directory_ / "audit.jsonl";
+  std::vector<AuditRecord> forwarded;
+  {
+    AuditLog log(AuditOptions{file, 1024 * 1024, 2}, [&](const AuditRecord& record) { forwarded.push_back(record); });
+    for (const char* command : {"login", "websocket.connect", "safety.estop"}) {
+      AuditRecord record;
+      record.command = command;
+      record.answer = "accepted";
+      record.name = "olga";
+      log.record(record);
+    }
+  }
+  const auto text = lines(file);
+  ASSERT_EQ(text.size(), 3U);
+  ASSERT_EQ(forwarded.size(), 3U);
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto line = nlohmann::json::parse(text[i]);
+    EXPECT_EQ(forwarded[i].command, line.at("command")) << i;
+    EXPECT_EQ(forwarded[i].time, line.at("time")) << i;
+    EXPECT_EQ(forwarded[i].name, "olga");
+    // stamp_ns is the instant of `time` (which has milliseconds).
+    const std::chrono::nanoseconds stamp(forwarded[i].stamp_ns);
+    const auto seconds = std::chrono::duration_cast<std::chrono::seconds>(stamp);
+    EXPECT_EQ(utc_timestamp(std::chrono::system_clock::time_point(
+                  std::chrono::duration_cast<std::chrono::system_clock::duration>(stamp))),
+              forwarded[i].time);
+    EXPECT_GT(seconds.count(), 1'700'000'000) << "wall clock since the Unix epoch";
+  }
+}
+
 } // namespace
 } // namespace cdpr::gateway

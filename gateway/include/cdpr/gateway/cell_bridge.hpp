@@ -1,5 +1,6 @@
 #pragma once
 
+#include "cdpr/gateway/audit_record.hpp"
 #include "cdpr/gateway/operator_command.hpp"
 #include "cdpr/proto/hmi.pb.h"
 
@@ -42,6 +43,12 @@ public:
   // While the gateway tears down it may still be called after stop(): answer
   // CommandStatus::unavailable then.
   [[nodiscard]] virtual CommandResult submit(const OperatorCommand& command) = 0;
+
+  // Publish one record of the audit trail to the cell (the DDS bridge: an AuditRecord sample, so
+  // cdpr-recorder records it). Called from any gateway thread, possibly concurrently, also before
+  // start() and after stop(): thread-safe, never blocking; a record that cannot be sent is lost
+  // for the cell (the audit file still has it). The default sends nothing.
+  virtual void publish_audit(const AuditRecord& /*record*/) {}
 };
 
 } // namespace cdpr::gateway

@@ -70,6 +70,8 @@ class DdsCellBridge final : public gateway::CellBridge {
   void start(gateway::CellDataSink& sink) override;
   void stop() override;
   [[nodiscard]] gateway::CommandResult submit(const gateway::OperatorCommand& command) override;
+  // One AuditRecord sample on DDS (recorded by cdpr-recorder); a failed write is logged once.
+  void publish_audit(const gateway::AuditRecord& record) override;
 
   [[nodiscard]] const CellModel& cell() const noexcept;
 
