@@ -28,10 +28,10 @@ void validate(const GatewayOptions& options) {
   if (options.tls && (options.tls->certificate.empty() || options.tls->private_key.empty())) {
     throw std::invalid_argument("gateway options: TLS needs both a certificate (--tls-cert) and a key (--tls-key)");
   }
-  if (options.session_lifetime.count() < 60 || options.session_lifetime.count() > 7 * 24 * 3600) {
+  if (options.session_lifetime.count() < 1 || options.session_lifetime.count() > 7 * 24 * 3600) {
     throw std::invalid_argument("gateway options: session_lifetime = " +
                                 std::to_string(options.session_lifetime.count()) +
-                                " s, expected 60 s to 7 days");
+                                " s, expected 1 s to 7 days");
   }
   if (options.max_login_sessions < 1) {
     throw std::invalid_argument("gateway options: max_login_sessions = 0, expected >= 1");

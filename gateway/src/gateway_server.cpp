@@ -7,6 +7,7 @@
 
 #include "beast.hpp"
 #include "cell_fanout.hpp"
+#include "http_session.hpp"
 #include "listener.hpp"
 #include "server_context.hpp"
 #include "websocket_session.hpp"
@@ -85,6 +86,9 @@ public:
     for (const auto& session : context_.sessions.sessions()) {
       session->shut_down();
     }
+    for (const auto& connection : context_.http_connections.connections()) {
+      connection->shut_down();
+    }
     // Give clients a bounded time to answer the close frames, then drop the connections of those
     // that did not (so their TCP connection ends too), then stop the threads.
     wait_for_sessions_to_end(std::chrono::seconds(2));
@@ -128,7 +132,8 @@ public:
 private:
   void wait_for_sessions_to_end(std::chrono::steady_clock::duration timeout) const {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (context_.sessions.size() > 0 && std::chrono::steady_clock::now() < deadline) {
+    while ((context_.sessions.size() > 0 || context_.http_connections.size() > 0) &&
+           std::chrono::steady_clock::now() < deadline) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
   }

@@ -36,7 +36,8 @@ std::string path_of(std::string_view target) { return std::string(target.substr(
 } // namespace
 
 HttpSession::HttpSession(tcp::socket&& socket, ServerContext& context)
-    : stream_(make_stream(std::move(socket), context)), context_(context) {
+    : stream_(make_stream(std::move(socket), context)), executor_(socket_of(stream_).get_executor()),
+      context_(context), id_(context.next_http_id.fetch_add(1)), read_timer_(executor_) {
   beast::error_code error;
   const auto endpoint = socket_of(stream_).remote_endpoint(error);
   if (error) {
@@ -46,6 +47,8 @@ HttpSession::HttpSession(tcp::socket&& socket, ServerContext& context)
     remote_ = remote_ip_ + ":" + std::to_string(endpoint.port());
   }
 }
+
+HttpSession::~HttpSession() { context_.http_connections.remove(id_); }
 
 std::string HttpSession::remote_text() const { return remote_; }
 
@@ -58,9 +61,41 @@ void HttpSession::shutdown_send() {
   socket_of(stream_).shutdown(tcp::socket::shutdown_send, ignored);
 }
 
+void HttpSession::close_connection() {
+  if (closing_) {
+    return;
+  }
+  closing_ = true;
+  auto* tls = std::get_if<tls_stream>(&stream_);
+  if (tls == nullptr) {
+    shutdown_send();
+    return;
+  }
+  // close_notify, then the client's; a client that does not answer in time is cut off.
+  expires_after(tls_shutdown_timeout);
+  tls->async_shutdown([self = shared_from_this()](beast::error_code error) {
+    if (error && error != asio::error::eof && error != ssl::error::stream_truncated) {
+      spdlog::debug("https {}: TLS shutdown ended: {}", self->remote_, error.message());
+    }
+    beast::error_code ignored;
+    socket_of(self->stream_).close(ignored);
+  });
+}
+
+void HttpSession::shut_down() {
+  asio::post(executor_, [self = shared_from_this()] {
+    self->stopping_ = true;
+    if (self->reading_ && !self->upgraded_) {
+      beast::error_code ignored;
+      socket_of(self->stream_).cancel(ignored); // on_read ends the connection
+    }
+  });
+}
+
 void HttpSession::run() {
   auto self = shared_from_this();
-  asio::dispatch(socket_of(stream_).get_executor(), [self] {
+  context_.http_connections.add(id_, self);
+  asio::dispatch(executor_, [self] {
     if (auto* tls = std::get_if<tls_stream>(&self->stream_)) {
       self->expires_after(self->context_.options.http_timeout);
       tls->async_handshake(ssl::stream_base::server,
@@ -82,10 +117,29 @@ void HttpSession::on_handshake(beast::error_code error) {
 }
 
 void HttpSession::do_read() {
+  if (stopping_) {
+    close_connection();
+    return;
+  }
   parser_.emplace();
   parser_->header_limit(max_header_bytes);
   parser_->body_limit(max_body_bytes);
-  expires_after(context_.options.http_timeout);
+  // Our own timer rather than the stream's: a stream timeout closes the socket at once, this one
+  // lets the connection end in order (close_notify).
+  std::visit([](auto& s) { beast::get_lowest_layer(s).expires_never(); }, stream_);
+  read_timed_out_ = false;
+  read_timer_.expires_after(context_.options.http_timeout);
+  read_timer_.async_wait([weak = weak_from_this()](beast::error_code error) {
+    if (error) {
+      return;
+    }
+    if (const auto self = weak.lock(); self && self->reading_) {
+      self->read_timed_out_ = true;
+      beast::error_code ignored;
+      socket_of(self->stream_).cancel(ignored);
+    }
+  });
+  reading_ = true;
   std::visit(
       [&](auto& s) {
         http::async_read(s, buffer_, *parser_, beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
@@ -94,16 +148,27 @@ void HttpSession::do_read() {
 }
 
 void HttpSession::on_read(beast::error_code error, std::size_t /*bytes*/) {
+  reading_ = false;
+  read_timer_.cancel();
   if (error == http::error::end_of_stream) {
-    shutdown_send();
+    close_connection();
     return;
   }
   if (error) {
-    if (error != beast::error::timeout && error != asio::error::operation_aborted) {
+    if (error == asio::error::operation_aborted && (read_timed_out_ || stopping_)) {
+      spdlog::debug("http {}: {}: closing", remote_, stopping_ ? "gateway stopping" : "no request in time");
+      close_connection();
+      return;
+    }
+    if (error != asio::error::operation_aborted) {
       spdlog::debug("http {}: read failed: {}", remote_, error.message());
     }
     if (error == http::error::header_limit || error == http::error::body_limit) {
       send_text(http::status::payload_too_large, "request too large\n", false);
+      return;
+    }
+    if (error.category() == http::make_error_code(http::error::bad_target).category()) {
+      close_connection(); // a malformed request: the transport itself is fine
     }
     return;
   }
@@ -168,6 +233,9 @@ void HttpSession::handle_upgrade(Request request) {
     return;
   }
   auto& accepted = std::get<UpgradeAccepted>(decision);
+  upgraded_ = true; // the stream moves to the WebSocket session, which ends it from now on
+  read_timer_.cancel();
+  context_.http_connections.remove(id_);
   WebSocketSession::Credential credential;
   if (!accepted.token.empty()) {
     credential = WebSocketSession::Credential{WebSocketSession::Credential::Kind::token, std::move(accepted.token)};
@@ -364,8 +432,8 @@ void HttpSession::send(std::shared_ptr<Response> response) {
                             if (error) {
                               return;
                             }
-                            if (!response->keep_alive()) {
-                              self->shutdown_send();
+                            if (!response->keep_alive() || self->stopping_) {
+                              self->close_connection();
                               return;
                             }
                             self->do_read();

@@ -22,11 +22,24 @@ using HttpStream = std::variant<net_detail::beast::tcp_stream, net_detail::tls_s
 //                        the cookie cdpr_session (HttpOnly, SameSite=Strict, Secure over TLS)
 //   GET    /api/session  -> 200 the identity of the cookie's session, or {"session":false}
 //   DELETE /api/session  -> 204, the session ends and the cookie is cleared
+//
+// Ending a connection: after an answer without keep-alive, when the client ends its side, after
+// `http_timeout` without a request, and when the gateway stops (shut_down). Over TLS the gateway
+// then sends the TLS close_notify and waits at most tls_shutdown_timeout for the client's before
+// it closes the TCP connection (a dead client holds nothing longer); plain HTTP shuts down the
+// sending side.
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
 public:
+  static constexpr std::chrono::seconds tls_shutdown_timeout{2};
+
   HttpSession(net_detail::tcp::socket&& socket, ServerContext& context);
+  ~HttpSession();
+  HttpSession(const HttpSession&) = delete;
+  HttpSession& operator=(const HttpSession&) = delete;
 
   void run();
+  // The gateway stops: ends the connection once the answer in flight is written. Thread-safe.
+  void shut_down();
 
 private:
   using Request = net_detail::http::request<net_detail::http::string_body>;
@@ -46,10 +59,20 @@ private:
   void send(std::shared_ptr<Response> response);
   void expires_after(std::chrono::steady_clock::duration timeout);
   void shutdown_send();
+  // Ends the connection in order: TLS close_notify (bounded) or a TCP shutdown of the sending side.
+  void close_connection();
   [[nodiscard]] std::string remote_text() const;
 
   HttpStream stream_;
+  net_detail::asio::any_io_executor executor_; // the connection's strand
   ServerContext& context_;
+  const std::uint64_t id_;
+  net_detail::asio::steady_timer read_timer_; // http_timeout while waiting for a request
+  bool reading_ = false;
+  bool read_timed_out_ = false;
+  bool stopping_ = false;
+  bool closing_ = false;
+  bool upgraded_ = false;
   net_detail::beast::flat_buffer buffer_;
   std::optional<net_detail::http::request_parser<net_detail::http::string_body>> parser_;
   std::string remote_;    // "address:port"

@@ -61,6 +61,18 @@ std::optional<Identity> LoginSessions::find(std::string_view id, Clock::time_poi
   return found;
 }
 
+std::optional<LoginSessions::Clock::time_point> LoginSessions::expiry(std::string_view id,
+                                                                   Clock::time_point now) const {
+  std::optional<Clock::time_point> found;
+  const std::lock_guard lock(mutex_);
+  for (const auto& session : sessions_) {
+    if (constant_time_equal(session.id, id) && session.expires > now && !found) {
+      found = session.expires;
+    }
+  }
+  return found;
+}
+
 bool LoginSessions::revoke(std::string_view id) {
   const std::lock_guard lock(mutex_);
   return std::erase_if(sessions_, [id](const Session& session) { return constant_time_equal(session.id, id); }) > 0;

@@ -43,6 +43,8 @@ struct ServerContext {
   const std::string advertise_message; // the advertise JSON of every server channel
   SessionRegistry sessions;
   std::atomic<std::uint64_t> next_session_id{1};
+  HttpConnectionRegistry http_connections;
+  std::atomic<std::uint64_t> next_http_id{1};
   LoginSessions logins;
   LoginThrottle login_throttle;
   const std::unique_ptr<net_detail::ssl::context> tls; // null: plain HTTP

@@ -10,6 +10,7 @@
 namespace cdpr::gateway {
 
 class WebSocketSession;
+class HttpSession;
 
 // The connected WebSocket sessions. Thread-safe; the lock only guards the map itself.
 class SessionRegistry {
@@ -54,6 +55,38 @@ private:
   const std::size_t max_sessions_;
   mutable std::mutex mutex_;
   std::map<std::uint64_t, std::weak_ptr<WebSocketSession>> sessions_;
+};
+
+// The HTTP connections that are not (yet) WebSocket sessions, so that stopping the gateway can
+// close them in order (TLS close_notify). Thread-safe.
+class HttpConnectionRegistry {
+public:
+  void add(std::uint64_t id, const std::shared_ptr<HttpSession>& connection) {
+    const std::lock_guard lock(mutex_);
+    connections_.emplace(id, connection);
+  }
+  void remove(std::uint64_t id) {
+    const std::lock_guard lock(mutex_);
+    connections_.erase(id);
+  }
+  [[nodiscard]] std::vector<std::shared_ptr<HttpSession>> connections() const {
+    std::vector<std::shared_ptr<HttpSession>> live;
+    const std::lock_guard lock(mutex_);
+    for (const auto& [id, weak] : connections_) {
+      if (auto connection = weak.lock()) {
+        live.push_back(std::move(connection));
+      }
+    }
+    return live;
+  }
+  [[nodiscard]] std::size_t size() const {
+    const std::lock_guard lock(mutex_);
+    return connections_.size();
+  }
+
+private:
+  mutable std::mutex mutex_;
+  std::map<std::uint64_t, std::weak_ptr<HttpSession>> connections_;
 };
 
 } // namespace cdpr::gateway

@@ -89,7 +89,7 @@ WebSocketSession::WebSocketSession(HttpStream&& stream, ServerContext& context, 
       executor_(std::visit([](auto& ws) { return asio::any_io_executor(ws.get_executor()); }, ws_)),
       context_(context),
       issuer_{context.next_session_id.fetch_add(1), std::move(identity), remote}, subprotocol_(std::move(subprotocol)),
-      remote_(std::move(remote)), credential_(std::move(credential)),
+      remote_(std::move(remote)), credential_(std::move(credential)), session_expiry_(executor_),
       message_bucket_(context.options.limits.message_burst, context.options.limits.message_rate,
                       TokenBucket::Clock::now()),
       byte_bucket_(context.options.limits.byte_burst, context.options.limits.byte_rate, TokenBucket::Clock::now()) {}
@@ -134,10 +134,46 @@ void WebSocketSession::on_accept(beast::error_code error) {
                issuer_.identity.name, to_string(issuer_.identity.role),
                issuer_.identity.authenticated ? "" : " (anonymous)", subprotocol_);
   context_.audit_event("websocket.connect", true, {}, &issuer_.identity, remote_, id());
+  if (credential_.kind == Credential::Kind::login_session) {
+    watch_session_expiry();
+  }
   send_text(foxglove::encode_server_info(context_.options.server_name, {"clientPublish"}, {"protobuf"},
                                          std::to_string(id())));
   send_text(context_.advertise_message);
   do_read();
+}
+
+void WebSocketSession::watch_session_expiry() {
+  const auto expiry = context_.logins.expiry(credential_.value, LoginSessions::Clock::now());
+  if (!expiry) {
+    on_session_expiry(); // it ended between the upgrade and now
+    return;
+  }
+  session_expiry_.expires_at(*expiry);
+  session_expiry_.async_wait([weak = weak_from_this()](beast::error_code error) {
+    if (error) {
+      return; // the connection ended first
+    }
+    if (const auto self = weak.lock()) {
+      self->on_session_expiry();
+    }
+  });
+}
+
+void WebSocketSession::on_session_expiry() {
+  if (closing_ || finished_) {
+    return;
+  }
+  if (context_.logins.expiry(credential_.value, LoginSessions::Clock::now())) {
+    watch_session_expiry(); // the timer woke early
+    return;
+  }
+  spdlog::info("client {} (session {}, '{}' as {}): login session expired", remote_, id(), issuer_.identity.name,
+               to_string(issuer_.identity.role));
+  context_.audit_event("session.expired", true,
+                       "login session ended after " + std::to_string(context_.logins.lifetime().count()) + " s",
+                       &issuer_.identity, remote_, id());
+  close_with(websocket::close_code::policy_error, "session expired");
 }
 
 void WebSocketSession::do_read() {
@@ -483,6 +519,12 @@ void WebSocketSession::do_write() {
       writing_ = true;
       std::visit(
           [&](auto& ws) {
+            // Bounds the close handshake and, over TLS, the close_notify exchange after it.
+            auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
+            timeouts.handshake_timeout = close_timeout;
+            timeouts.idle_timeout = std::chrono::seconds(30);
+            timeouts.keep_alive_pings = true;
+            ws.set_option(timeouts);
             ws.async_close(*pending_close_, [self = shared_from_this()](beast::error_code error) {
               self->writing_ = false;
               if (error && error != asio::error::operation_aborted) {

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <array>
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
@@ -26,6 +27,13 @@ namespace cdpr::gateway {
 // queued after the frame in flight, nothing else sent or handled) -> closed (unregistered, lease
 // released). Everything runs on the session's strand; the public methods post onto it and may be
 // called from any thread.
+//
+// A connection opened with a login session (the cookie) is closed with 1008 "session expired"
+// when that session's lifetime ends (audited as "session.expired"); one opened with a token
+// (Foxglove Studio) stays open until the token is withdrawn (revalidate) or either side closes.
+// Over TLS the close handshake ends with the TLS close_notify in both directions; the close
+// handshake and the TLS shutdown together take at most close_timeout, then the TCP connection is
+// closed whatever the peer does.
 class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
 public:
   using Stream = std::variant<net_detail::websocket::stream<net_detail::beast::tcp_stream>,
@@ -36,6 +44,8 @@ public:
     enum class Kind : std::uint8_t { none, token, login_session } kind = Kind::none;
     std::string value; // the token or the login session id
   };
+
+  static constexpr std::chrono::seconds close_timeout{5};
 
   WebSocketSession(HttpStream&& stream, ServerContext& context, Identity identity, std::string subprotocol,
                    std::string remote, Credential credential);
@@ -72,6 +82,9 @@ private:
   template <typename Ws>
   void run_on(Ws& ws, net_detail::http::request<net_detail::http::string_body> request);
   void on_accept(net_detail::beast::error_code error);
+  // Login-session connections: closes the connection when the session's lifetime ends.
+  void watch_session_expiry();
+  void on_session_expiry();
   void do_read();
   void on_read(net_detail::beast::error_code error, std::size_t bytes);
   void handle_text(std::string_view text);
@@ -107,6 +120,7 @@ private:
   const std::string subprotocol_;
   const std::string remote_;
   const Credential credential_;
+  net_detail::asio::steady_timer session_expiry_; // on executor_; armed for login-session connections
   net_detail::beast::flat_buffer buffer_;
 
   std::deque<OutgoingFrame> queue_;

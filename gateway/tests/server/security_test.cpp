@@ -360,5 +360,47 @@ TEST_F(AuditTest, RefusedLoginsAndUpgradesAreAudited) {
   }
 }
 
+TEST_F(AuditTest, ACookieConnectionIsClosedWhenItsLoginSessionExpiresAndTheExpiryIsAudited) {
+  GatewayOptions options;
+  options.session_lifetime = 2s;
+  start_server(options, SyntheticCellSource::Options{});
+  const std::string cookie = login(operator_token_);
+  const auto logged_in = std::chrono::steady_clock::now();
+  FoxgloveTestClient::ConnectOptions by_cookie;
+  by_cookie.cookie = cookie;
+  by_cookie.origin = own_origin();
+  auto olga = FoxgloveTestClient::connect(server_->port(), by_cookie);
+  ASSERT_TRUE(olga.client) << olga.error << " " << olga.http_status << " " << olga.body;
+  auto max = connect(maintainer_token_); // a token connection (Foxglove Studio): no session lifetime
+
+  const auto closed = olga.client->read_until_closed(10s);
+  ASSERT_EQ(closed.kind, FoxgloveTestClient::Frame::Kind::closed);
+  EXPECT_EQ(closed.close_code, 1008);
+  EXPECT_EQ(closed.close_reason, "session expired");
+  EXPECT_GE(std::chrono::steady_clock::now() - logged_in, 1900ms) << "closed before the session's lifetime ended";
+
+  // The token connection is still served.
+  ASSERT_TRUE(max.client);
+  ASSERT_TRUE(max.client->subscribe(3, max.channel("/gateway/session")));
+  EXPECT_TRUE(max.client->read_message_data(3, 5s)) << "the token connection no longer answers";
+
+  std::vector<nlohmann::json> expired;
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while (expired.empty() && std::chrono::steady_clock::now() < deadline) {
+    for (const auto& line : audit_lines()) {
+      if (line.at("command") == "session.expired") {
+        expired.push_back(line);
+      }
+    }
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_EQ(expired.size(), 1U);
+  EXPECT_EQ(expired[0].at("name"), "olga");
+  EXPECT_EQ(expired[0].at("role"), "operator");
+  EXPECT_EQ(expired[0].at("answer"), "accepted");
+  EXPECT_NE(expired[0].at("session").get<std::uint64_t>(), 0U);
+  EXPECT_TRUE(expired[0].at("address").get<std::string>().starts_with("127.0.0.1:")) << expired[0];
+}
+
 } // namespace
 } // namespace cdpr::gateway::testing

@@ -20,6 +20,20 @@ TEST(LoginSessions, ASessionGrantsItsIdentityUntilItExpires) {
   EXPECT_FALSE(sessions.find("", t0));
 }
 
+TEST(LoginSessions, TheExpiryOfASessionIsItsLoginPlusTheLifetimeHoweverOftenItIsUsed) {
+  LoginSessions sessions(60s, 8);
+  const auto t0 = LoginSessions::Clock::time_point{} + 1000s;
+  const std::string id = sessions.create(Identity{Role::operator_, "olga", true}, "token-of-olga-123", t0);
+  for (const auto later : {1s, 30s, 59s}) {
+    ASSERT_TRUE(sessions.find(id, t0 + later));
+    ASSERT_EQ(sessions.expiry(id, t0 + later), t0 + 60s) << later.count();
+  }
+  EXPECT_FALSE(sessions.expiry(id, t0 + 60s));
+  EXPECT_FALSE(sessions.expiry("unknown", t0));
+  ASSERT_TRUE(sessions.revoke(id));
+  EXPECT_FALSE(sessions.expiry(id, t0 + 1s));
+}
+
 TEST(LoginSessions, IdsAreRandomAndDistinct) {
   LoginSessions sessions(60s, 8);
   const auto now = LoginSessions::Clock::now();

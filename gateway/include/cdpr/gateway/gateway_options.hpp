@@ -61,7 +61,8 @@ struct GatewayOptions {
   std::optional<TlsOptions> tls;                // none: plain HTTP / WebSocket
   bool allow_plaintext = false;                 // plain HTTP on an address other than loopback
   std::vector<std::string> allowed_origins;     // besides the gateway's own ("https://panel:8765")
-  std::chrono::seconds session_lifetime{8 * 3600}; // login session (cookie) lifetime
+  std::chrono::seconds session_lifetime{8 * 3600}; // login session (cookie) lifetime, 1 s to 7 days; its
+                                                   // WebSocket connections are closed when it ends
   std::size_t max_login_sessions = 256;         // the oldest session ends when a new one exceeds this
   LoginLimits login_limits;
   std::optional<AuditOptions> audit;            // none: commands are only logged

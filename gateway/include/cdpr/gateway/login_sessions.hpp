@@ -18,6 +18,8 @@ namespace cdpr::gateway {
 //
 // A session ends when its lifetime has passed, when it is revoked (logout, or the token that made
 // it is gone from a reloaded token file), or when more than `max_sessions` exist (the oldest goes).
+// The lifetime is not extended by use: a WebSocket opened with the session is closed when it ends
+// (1008 "session expired", websocket_session.hpp).
 // Ids are 32 random bytes (hex); lookups compare against every live session in constant time per
 // entry. Thread-safe.
 class LoginSessions {
@@ -30,6 +32,8 @@ public:
   [[nodiscard]] std::string create(const Identity& identity, std::string token, Clock::time_point now);
   // The identity of a live session, or nullopt (unknown, expired or revoked).
   [[nodiscard]] std::optional<Identity> find(std::string_view id, Clock::time_point now) const;
+  // When a live session ends by its lifetime, or nullopt (unknown, expired or revoked).
+  [[nodiscard]] std::optional<Clock::time_point> expiry(std::string_view id, Clock::time_point now) const;
   // Ends one session; true if it existed.
   bool revoke(std::string_view id);
   // Ends every session whose token no longer grants the same identity (`still_valid` is asked
