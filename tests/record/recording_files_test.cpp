@@ -117,6 +117,39 @@ TEST(TopicConversion, ControlStatusAndSafetyStateFieldByField) {
   EXPECT_FALSE(q.reset_allowed());
 }
 
+TEST(TopicConversion, AuditRecordFieldByField) {
+  cdpr_AuditRecord in{};
+  in.stamp_ns = 1'798'000'000'123'000'000;
+  char time[] = "2026-12-22T12:00:00.123Z";
+  char command[] = "safety.reset";
+  char answer[] = "refused";
+  char reason[] = "safety reset needs the maintainer role";
+  char role[] = "operator";
+  char name[] = "olga";
+  char address[] = "10.0.0.7:53122";
+  in.time = time;
+  in.command = command;
+  in.answer = answer;
+  in.reason = reason;
+  in.detail = nullptr;  // an empty string may arrive as null
+  in.role = role;
+  in.name = name;
+  in.address = address;
+  in.session = 4;
+  cdpr::recording::AuditRecord out;
+  to_proto(in, out);
+  EXPECT_EQ(out.stamp_ns(), in.stamp_ns);
+  EXPECT_EQ(out.time(), "2026-12-22T12:00:00.123Z");
+  EXPECT_EQ(out.command(), "safety.reset");
+  EXPECT_EQ(out.answer(), "refused");
+  EXPECT_EQ(out.reason(), "safety reset needs the maintainer role");
+  EXPECT_EQ(out.detail(), "");
+  EXPECT_EQ(out.role(), "operator");
+  EXPECT_EQ(out.name(), "olga");
+  EXPECT_EQ(out.address(), "10.0.0.7:53122");
+  EXPECT_EQ(out.session(), 4U);
+}
+
 TEST(RecordingFiles, RotatesBySizeAndEveryFileIsComplete) {
   const fs::path dir = fresh_dir("size");
   RotationOptions options;
