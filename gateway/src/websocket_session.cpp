@@ -72,6 +72,16 @@ std::uint64_t stamp_of(ServerChannel channel, const google::protobuf::Message* m
 
 namespace {
 
+// The connection's timeouts: `handshake` bounds the opening handshake and, later, the close
+// handshake (with the TLS shutdown after it); an idle client is pinged after 15 s, dropped after 30 s.
+websocket::stream_base::timeout session_timeouts(std::chrono::steady_clock::duration handshake) {
+  auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
+  timeouts.handshake_timeout = handshake;
+  timeouts.idle_timeout = std::chrono::seconds(30);
+  timeouts.keep_alive_pings = true;
+  return timeouts;
+}
+
 WebSocketSession::Stream make_ws(HttpStream&& stream) {
   return std::visit(
       [](auto& next) -> WebSocketSession::Stream {
@@ -103,11 +113,7 @@ void WebSocketSession::run(http::request<http::string_body> request) {
 template <typename Ws>
 void WebSocketSession::run_on(Ws& ws, http::request<http::string_body> request) {
   beast::get_lowest_layer(ws).expires_never(); // the websocket stream has its own timeouts
-  auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
-  timeouts.handshake_timeout = context_.options.http_timeout;
-  timeouts.idle_timeout = std::chrono::seconds(30);
-  timeouts.keep_alive_pings = true;
-  ws.set_option(timeouts);
+  ws.set_option(session_timeouts(context_.options.http_timeout));
   ws.set_option(websocket::stream_base::decorator([protocol = subprotocol_](websocket::response_type& response) {
     response.set(http::field::server, "cdpr-gateway");
     response.set(http::field::sec_websocket_protocol, protocol);
@@ -520,11 +526,7 @@ void WebSocketSession::do_write() {
       std::visit(
           [&](auto& ws) {
             // Bounds the close handshake and, over TLS, the close_notify exchange after it.
-            auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
-            timeouts.handshake_timeout = close_timeout;
-            timeouts.idle_timeout = std::chrono::seconds(30);
-            timeouts.keep_alive_pings = true;
-            ws.set_option(timeouts);
+            ws.set_option(session_timeouts(close_timeout));
             ws.async_close(*pending_close_, [self = shared_from_this()](beast::error_code error) {
               self->writing_ = false;
               if (error && error != asio::error::operation_aborted) {
