@@ -59,7 +59,7 @@ TEST(ProtobufSchema, FileDescriptorSetHoldsRecordingProto) {
   std::set<std::string> names;
   for (const auto& m : set.file(0).message_type()) names.insert(m.name());
   for (const char* expected : {"DriveState", "CableTension", "PlatformSetpoint", "ControlStatus", "PayloadEstimate",
-                               "PoseEstimate", "SafetyState", "MotionStatus", "SimTruth"}) {
+                               "PoseEstimate", "SafetyState", "MotionStatus", "SimTruth", "AuditRecord"}) {
     EXPECT_TRUE(names.count(expected)) << expected;
   }
 }
@@ -115,6 +115,39 @@ TEST(TopicConversion, ControlStatusAndSafetyStateFieldByField) {
   EXPECT_EQ(q.causes(0).text(), text);
   EXPECT_TRUE(q.latched());
   EXPECT_FALSE(q.reset_allowed());
+}
+
+TEST(TopicConversion, AuditRecordFieldByField) {
+  cdpr_AuditRecord in{};
+  in.stamp_ns = 1'798'000'000'123'000'000;
+  char time[] = "2026-12-22T12:00:00.123Z";
+  char command[] = "safety.reset";
+  char answer[] = "refused";
+  char reason[] = "safety reset needs the maintainer role";
+  char role[] = "operator";
+  char name[] = "olga";
+  char address[] = "10.0.0.7:53122";
+  in.time = time;
+  in.command = command;
+  in.answer = answer;
+  in.reason = reason;
+  in.detail = nullptr;  // an empty string may arrive as null
+  in.role = role;
+  in.name = name;
+  in.address = address;
+  in.session = 4;
+  cdpr::recording::AuditRecord out;
+  to_proto(in, out);
+  EXPECT_EQ(out.stamp_ns(), in.stamp_ns);
+  EXPECT_EQ(out.time(), "2026-12-22T12:00:00.123Z");
+  EXPECT_EQ(out.command(), "safety.reset");
+  EXPECT_EQ(out.answer(), "refused");
+  EXPECT_EQ(out.reason(), "safety reset needs the maintainer role");
+  EXPECT_EQ(out.detail(), "");
+  EXPECT_EQ(out.role(), "operator");
+  EXPECT_EQ(out.name(), "olga");
+  EXPECT_EQ(out.address(), "10.0.0.7:53122");
+  EXPECT_EQ(out.session(), 4U);
 }
 
 TEST(RecordingFiles, RotatesBySizeAndEveryFileIsComplete) {
@@ -252,7 +285,7 @@ TEST(RecorderOptions, BadFlagsNameTheOptionAndValue) {
   EXPECT_THROW(validate_options(options), std::invalid_argument);
   options = {};
   EXPECT_NO_THROW(validate_options(options));
-  EXPECT_EQ(parse_topics(kDefaultTopics).size(), 9U);
+  EXPECT_EQ(parse_topics(kDefaultTopics).size(), 10U);
   const auto rotation = rotation_options(options, "romp");
   EXPECT_EQ(rotation.prefix, "cdpr-romp");
   EXPECT_EQ(rotation.max_file_bytes, 256ULL << 20);
