@@ -4,7 +4,7 @@
 # ${CMAKE_CURRENT_BINARY_DIR}/idl/dds/<name>.{h,c} (BASE_DIR = source root), so consumers include
 # them unambiguously as "idl/dds/drive.h". Everything is compiled, as C, into the static library
 # cdpr::dds_types; C++ code reaches the types through services/runtime (cdpr/runtime/dds/).
-set(cdpr_dds_idl_files common drive motion io estimation control safety service sim)
+set(cdpr_dds_idl_files common drive motion io estimation control safety service sim log)
 
 add_library(cdpr_dds_types STATIC)
 foreach(name ${cdpr_dds_idl_files})

@@ -33,6 +33,7 @@ TEST(TopicTraits, HeapFreeFlagMatchesTheSerializationProgram) {
   expect_traits_match_descriptor<cdpr_ServiceStatus>();
   expect_traits_match_descriptor<cdpr_SimTruth>();
   expect_traits_match_descriptor<cdpr_SimCommand>();
+  expect_traits_match_descriptor<cdpr_LogLine>();
 }
 
 TEST(TopicTraits, CableArraysHoldEightCables) {

@@ -61,6 +61,11 @@ QosProfile profile_for(TopicKind kind, double rate_hz) {
       state.deadline = kServiceStatusDeadline;
       state.liveliness = Liveliness{LivelinessKind::automatic, kServiceStatusLease};
       return state;
+    case TopicKind::log_line: {
+      QosProfile log;
+      log.history = History{HistoryKind::keep_last, kLogQueueDepth};
+      return log;
+    }
   }
   throw std::invalid_argument("profile_for: unknown topic kind " + std::to_string(static_cast<int>(kind)));
 }

@@ -90,6 +90,10 @@ ServiceHost::ServiceHost(ServiceHostSettings settings)
       subscriber_(participant_, partition_),
       stop_guard_(participant_),
       status_writer_(publisher_, dds::qos_for(dds::TopicKind::service_status, settings_.rate_hz)) {
+  if (settings_.publish_log) {
+    log_sink_ = std::make_shared<DdsLogSink>(publisher_, DdsLogSinkOptions{.name = settings_.name});
+    spdlog::default_logger()->sinks().push_back(log_sink_);
+  }
   spdlog::info("{} {} starting: pid {}, DDS domain {}, partition \"{}\", {} Hz", settings_.name, settings_.version,
                ::getpid(), participant_.domain_id(), partition_, settings_.rate_hz);
   const char* socket = std::getenv("NOTIFY_SOCKET");
@@ -135,9 +139,9 @@ void ServiceHost::set_state(LifecycleState next, std::string message) {
     publish_now_ = true;
     notify_state(next);
     if (next == LifecycleState::fault) {
-      spdlog::error("{}: {} -> {}: {}", settings_.name, to_string(current), to_string(next), message_);
+      SPDLOG_ERROR("{}: {} -> {}: {}", settings_.name, to_string(current), to_string(next), message_);
     } else {
-      spdlog::info("{}: {} -> {}", settings_.name, to_string(current), to_string(next));
+      SPDLOG_INFO("{}: {} -> {}", settings_.name, to_string(current), to_string(next));
     }
   }
   wake_.notify_all();
@@ -270,7 +274,8 @@ int ServiceHost::finish() {
   if (!status_writer_.wait_for_acknowledgments(kFinalStatusDelivery)) {
     spdlog::debug("{}: final ServiceStatus not acknowledged by every reader", settings_.name);
   }
-  spdlog::info("{}: finished", settings_.name);
+  SPDLOG_INFO("{}: finished", settings_.name);
+  if (log_sink_) log_sink_->stop();
   return was_fault_.load() ? 1 : 0;
 }
 

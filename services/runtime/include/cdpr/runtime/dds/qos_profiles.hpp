@@ -18,6 +18,7 @@
 // | PartEvent (keyed by id)       | reliable    | transient-local | keep-last 1   | -               | -                |
 // | SafetyState                   | reliable    | transient-local | keep-last 1   | 100 ms          | -                |
 // | ServiceStatus (keyed by name) | reliable    | transient-local | keep-last 1   | 500 ms          | automatic 250 ms |
+// | LogLine                       | reliable    | volatile        | keep-last 64  | -               | -                |
 //
 // Why: periodic data are reliable keep-last 1 (only the newest sample is ever repaired, a writer
 // never blocks on a slow reader, and lockstep does not lose cycles to a dropped datagram); requests
@@ -25,7 +26,8 @@
 // transient-local. A writer offers and a reader requests the same profile, so they always match.
 // Liveliness leases are never below kMinLivelinessLease (100 ms): shorter ones give false losses.
 // ServiceStatus is published every kServiceStatusPeriod; a killed process is seen as a liveliness
-// loss after the lease.
+// loss after the lease. LogLine keeps a queue for a burst of lines; a reader that joins late
+// misses the lines before it (the services' log files and stderr keep them).
 
 #include <chrono>
 #include <cstdint>
@@ -47,6 +49,7 @@ inline constexpr std::int64_t kDriveDeadlineCycles = 5;       // DriveState, Cab
 inline constexpr std::int64_t kSetpointDeadlineCycles = 5;    // PlatformSetpoint
 inline constexpr std::int64_t kPayloadDeadlineCycles = 25;    // PayloadEstimate (estimation may decimate)
 inline constexpr std::int32_t kRequestQueueDepth = 32;
+inline constexpr std::int32_t kLogQueueDepth = 64;      // LogLine
 
 // Plain values of one topic's QoS, for inspection and tests.
 struct QosProfile {

@@ -27,9 +27,10 @@ enum class TopicKind : std::uint8_t {
   sim_truth,
   sim_command,
   calibration_torque,
+  log_line,
 };
 
-inline constexpr std::size_t kTopicKindCount = 19;
+inline constexpr std::size_t kTopicKindCount = 20;
 
 inline constexpr std::array<TopicKind, kTopicKindCount> kAllTopicKinds{
     TopicKind::drive_state,      TopicKind::cable_tension,  TopicKind::drive_command,
@@ -38,7 +39,7 @@ inline constexpr std::array<TopicKind, kTopicKindCount> kAllTopicKinds{
     TopicKind::part_event,       TopicKind::payload_estimate, TopicKind::pose_estimate,
     TopicKind::control_status,   TopicKind::safety_state,   TopicKind::safety_request,
     TopicKind::service_status,   TopicKind::sim_truth,      TopicKind::sim_command,
-    TopicKind::calibration_torque};
+    TopicKind::calibration_torque, TopicKind::log_line};
 
 // DDS topic name, equal to the IDL type name ("DriveState", ...).
 [[nodiscard]] constexpr std::string_view topic_name(TopicKind kind) noexcept {
@@ -62,6 +63,7 @@ inline constexpr std::array<TopicKind, kTopicKindCount> kAllTopicKinds{
     case TopicKind::sim_truth: return "SimTruth";
     case TopicKind::sim_command: return "SimCommand";
     case TopicKind::calibration_torque: return "CalibrationTorque";
+    case TopicKind::log_line: return "LogLine";
   }
   return "";
 }

@@ -14,6 +14,7 @@
 #include "idl/dds/drive.h"
 #include "idl/dds/estimation.h"
 #include "idl/dds/io.h"
+#include "idl/dds/log.h"
 #include "idl/dds/motion.h"
 #include "idl/dds/safety.h"
 #include "idl/dds/service.h"
@@ -65,6 +66,7 @@ CDPR_DDS_TOPIC_TRAITS(cdpr_ServiceStatus, service_status, false);
 CDPR_DDS_TOPIC_TRAITS(cdpr_SimTruth, sim_truth, true);
 CDPR_DDS_TOPIC_TRAITS(cdpr_SimCommand, sim_command, true);
 CDPR_DDS_TOPIC_TRAITS(cdpr_CalibrationTorque, calibration_torque, true);
+CDPR_DDS_TOPIC_TRAITS(cdpr_LogLine, log_line, true);
 
 #undef CDPR_DDS_TOPIC_TRAITS
 

@@ -15,6 +15,10 @@
 //   while (!host.stop_requested()) { ... host.statistics().record(...); }
 //   return host.finish();
 //
+// Log lines: the host installs a DdsLogSink (dds_log_sink.hpp) on spdlog's default logger, so
+// that every line of the service at info and above goes out on LogLine too (rate limited, never
+// blocking the caller); finish() stops it. Set up the logging (setup_logging) before the host.
+//
 // Thread-safety: set_state, request_stop, statistics().record and the getters may be called from
 // any thread.
 //
@@ -47,6 +51,7 @@
 #include "cdpr/runtime/dds/subscriber.hpp"
 #include "cdpr/runtime/dds/writer.hpp"
 #include "cdpr/runtime/service/cycle_statistics.hpp"
+#include "cdpr/runtime/service/dds_log_sink.hpp"
 #include "cdpr/runtime/service/lifecycle.hpp"
 #include "cdpr/runtime/service/service_options.hpp"
 #include "cdpr/runtime/service/signal_handler.hpp"
@@ -68,6 +73,7 @@ struct ServiceHostSettings {
   double rate_hz{500.0};               // [Hz] drive cycle rate of the cell (QoS deadlines)
   std::chrono::nanoseconds status_period{dds::kServiceStatusPeriod};
   bool handle_signals{true};           // install SIGINT/SIGTERM handling (one host per process)
+  bool publish_log{true};              // publish the default logger's lines on LogLine
   // DDS configuration; default: resolved from the options and the environment (domain_config.hpp).
   std::optional<dds::DomainConfig> domain{};
 };
@@ -157,6 +163,7 @@ class ServiceHost {
   dds::Subscriber subscriber_;
   dds::GuardCondition stop_guard_;
   dds::Writer<cdpr_ServiceStatus> status_writer_;
+  std::shared_ptr<DdsLogSink> log_sink_;  // also held by the default logger; stopped by finish()
 
   mutable std::mutex mutex_;              // guards message_, publish_now_, finished_, thread wake-ups
   mutable std::condition_variable wake_;  // status thread and wait_for_stop
