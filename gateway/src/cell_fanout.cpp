@@ -69,6 +69,18 @@ void CellFanout::tick() {
       }
     }
   }
+  const auto lines = context_.hub.take_log_lines();
+  if (!lines.empty()) {
+    const auto sessions = context_.sessions.sessions();
+    for (const auto& line : lines) {
+      const auto payload = std::make_shared<const std::string>(line.SerializeAsString());
+      const auto stamp_ns = static_cast<std::uint64_t>(line.timestamp().seconds()) * 1'000'000'000ULL +
+                            static_cast<std::uint64_t>(line.timestamp().nanos());
+      for (const auto& session : sessions) {
+        session->deliver(ServerChannel::log, payload, stamp_ns);
+      }
+    }
+  }
   const auto dropped = context_.hub.dropped_part_events();
   if (dropped != reported_dropped_part_events_) {
     spdlog::warn("gateway: {} part events dropped (queue full)", dropped - reported_dropped_part_events_);

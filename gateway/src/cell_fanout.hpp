@@ -13,7 +13,7 @@ namespace cdpr::gateway {
 
 // The periodic task that moves cell data from the CellDataHub to the sessions, at the snapshot
 // rate: new snapshot (decimated: only the newest is sent) with the Foxglove channels derived from
-// it (foxglove_channels.hpp), changed geometry and program, queued part events; it also expires a
+// it (foxglove_channels.hpp), changed geometry and program, queued part events and log lines (/log); it also expires a
 // stale teleop lease. Runs on its own strand; never blocks on a
 // session (each delivery is posted to the session's strand).
 class CellFanout : public std::enable_shared_from_this<CellFanout> {

@@ -11,6 +11,7 @@
 #include "cdpr/gateway/base64.hpp"
 #include "cdpr/proto/hmi.pb.h"
 #include "foxglove/FrameTransforms.pb.h"
+#include "foxglove/Log.pb.h"
 #include "foxglove/PoseInFrame.pb.h"
 #include "foxglove/SceneUpdate.pb.h"
 
@@ -56,6 +57,7 @@ const std::array<ServerChannelInfo, kServerChannelCount>& server_channels() {
       {ServerChannel::pose_setpoint, "/cell/pose_setpoint", ::foxglove::PoseInFrame::descriptor()},
       {ServerChannel::safety, "/cell/safety", hmi::SafetyStatus::descriptor()},
       {ServerChannel::motion, "/cell/motion", hmi::MotionStatus::descriptor()},
+      {ServerChannel::log, "/log", ::foxglove::Log::descriptor()},
   }};
   return channels;
 }

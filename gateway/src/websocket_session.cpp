@@ -358,6 +358,7 @@ void WebSocketSession::send_initial_value(ServerChannel channel) {
   case ServerChannel::pose_setpoint:
   case ServerChannel::safety:
   case ServerChannel::motion:
+  case ServerChannel::log:
     break; // the next fan-out tick delivers them
   }
 }

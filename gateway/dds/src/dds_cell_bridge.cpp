@@ -18,6 +18,7 @@
 #include <variant>
 
 #include "cdpr/gateway_dds/cell_messages.hpp"
+#include "cdpr/foxglove/cell_scene.hpp"
 #include "cdpr/gateway_dds/snapshot_assembler.hpp"
 #include "cdpr/runtime/calibration/manual_calibration_client.hpp"
 #include "cdpr/runtime/config/calibration_file.hpp"
@@ -42,6 +43,7 @@ using Clock = std::chrono::steady_clock;
 constexpr dds::WaitSet::Token kStopToken = 1;
 constexpr std::chrono::milliseconds kSafetyStale{1000};  // SafetyState older than this: unknown
 constexpr std::size_t kPartEventBatch = 16;
+constexpr std::size_t kLogLineBatch = 32;
 
 std::int64_t now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
@@ -106,6 +108,7 @@ struct DdsCellBridge::Impl {
   dds::Reader<cdpr_IoState> io_reader;
   dds::Reader<cdpr_SimTruth> truth_reader;
   dds::Reader<cdpr_PartEvent> part_reader;
+  dds::Reader<cdpr_LogLine> log_reader;                   // every service's log lines -> /log
   dds::Reader<cdpr_ServiceStatus> service_status_reader;  // the simulated drives' pacing figures
   std::array<dds::OwnedSample<cdpr_ServiceStatus>, 16> service_statuses;
   dds::Writer<cdpr_MotionRequest> motion_writer;
@@ -133,6 +136,7 @@ struct DdsCellBridge::Impl {
   bool active = false;
   hmi::CellSnapshot snapshot;
   std::array<dds::OwnedSample<cdpr_PartEvent>, kPartEventBatch> part_events;
+  std::array<cdpr_LogLine, kLogLineBatch> log_lines{};
 
   // Shared between the bridge thread and submit().
   mutable std::mutex state_mutex;
@@ -193,6 +197,7 @@ DdsCellBridge::Impl::Impl(DdsBridgeOptions opts)
       io_reader(host.make_reader<cdpr_IoState>()),
       truth_reader(host.make_reader<cdpr_SimTruth>()),
       part_reader(host.make_reader<cdpr_PartEvent>()),
+      log_reader(host.make_reader<cdpr_LogLine>()),
       service_status_reader(host.make_reader<cdpr_ServiceStatus>()),
       motion_writer(host.make_writer<cdpr_MotionRequest>()),
       teleop_writer(host.make_writer<cdpr_TeleopCommand>()),
@@ -387,6 +392,20 @@ void DdsCellBridge::Impl::run() {
         if (auto* s = sink.load()) s->publish_part_event(std::move(event));
       }
       if (taken.count < part_events.size()) break;
+    }
+
+    // Log lines of every service (this gateway's own included): every sample, in order.
+    for (;;) {
+      const auto taken = log_reader.take_all(std::span(log_lines));
+      for (std::size_t i = 0; i < taken.count; ++i) {
+        const cdpr_LogLine& l = log_lines[i];
+        ::foxglove::Log line;
+        foxglove_scene::log_line(static_cast<std::uint64_t>(std::max<std::int64_t>(0, l.stamp_ns)),
+                                 runtime::log_level_name(l.level), dds::view(l.name), dds::view(l.message),
+                                 dds::view(l.file), l.line, line, l.dropped_before);
+        if (auto* s = sink.load()) s->publish_log(std::move(line));
+      }
+      if (taken.count < log_lines.size()) break;
     }
 
     if (!inputs.drive) continue;

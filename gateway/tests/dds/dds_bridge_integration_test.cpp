@@ -7,7 +7,9 @@
 //  - a viewer's teleop is refused and nothing is written on TeleopCommand / MotionRequest;
 //  - an operator's single dead-man input (then silence) becomes TELEOP_ON and a TeleopCommand
 //    stream repeated by the gateway (same seq) until the lease times out, then one stop
-//    (dead-man released, zero twist) and nothing more.
+//    (dead-man released, zero twist) and nothing more;
+//  - /log: the log lines of the services (here cdpr-sim's answer to a SimCommand) arrive as
+//    foxglove.Log with level, name, message and time.
 // There is no cdpr-estimation / cdpr-trajectory here: the test stands in for trajectory with one
 // PlatformSetpoint at the true start pose (control holds it), so the snapshot's pose comes from
 // the setpoint (pose_source SETPOINT) and is checked against the simulation truth.
@@ -35,6 +37,7 @@
 #include "cdpr/runtime/dds/owned_sample.hpp"
 #include "cdpr/test/test_cells.hpp"
 #include "example_cell_messages.hpp"
+#include "foxglove/Log.pb.h"
 #include "foxglove_test_client.hpp"
 
 namespace cdpr::integration {
@@ -431,6 +434,84 @@ TEST(GatewayDdsBridge, AMaintainerRunsTheManualCalibrationOnTheHomeStops) {
 
   max.client.reset();
   (void)group.stop_all();
+}
+
+
+TEST(GatewayDdsBridge, TheServicesLogLinesReachFoxgloveClientsOnLog) {
+  const CellModel& cell = test::cell("romp");
+  TestEnvironment env("romp");
+  const auto tokens = env.log_directory() / "gateway.tokens";
+  std::ofstream(tokens) << "viewer vera " << kViewerToken << "\n";
+  std::filesystem::permissions(tokens, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+
+  launch::ProcessGroup group(env.group_options());
+  group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 200}));
+  group.start(env.service("control", {"--architecture", "PCE", "--known-mass", std::to_string(cell.platform.mass)}));
+  group.start(gateway_process(env, tokens));
+  const auto ready = group.wait_ready({"sim", "control", "gateway"}, kReadyTimeout);
+  ASSERT_TRUE(ready) << ready.message;
+  const std::uint16_t port = gateway_port(group, 15s);
+  ASSERT_NE(port, 0) << "no 'listening on' line in the gateway log";
+
+  Client viewer = connect(port, kViewerToken);
+  ASSERT_TRUE(viewer.client);
+  const std::uint32_t log_channel = FoxgloveTestClient::channel_id(viewer.advertise, "/log");
+  ASSERT_NE(log_channel, 0U) << "/log not advertised";
+  for (const auto& channel : viewer.advertise.at("channels")) {
+    if (channel.at("topic") == "/log") {
+      EXPECT_EQ(channel.at("schemaName"), "foxglove.Log");
+    }
+  }
+  ASSERT_TRUE(viewer.client->subscribe(1, log_channel));
+
+  // cdpr-sim warns "sim: SimCommand <id> at cycle <k>: ..." for every fault it applies; one command a
+  // second until its line arrives (the first may precede the discovery of LogLine).
+  DdsProbe probe(env);
+  auto commands = probe.writer<cdpr_SimCommand>();
+  ASSERT_TRUE(commands.wait_for_readers(1, kDiscoveryTimeout)) << "cdpr-sim should read SimCommand";
+  const auto wall_ns = [] {
+    return static_cast<std::uint64_t>(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+  };
+  const std::uint64_t started_ns = wall_ns();
+  std::optional<::foxglove::Log> sim_line;
+  std::uint64_t sim_line_log_time = 0;
+  std::set<std::string> names;
+  std::uint64_t request_id = 7000;
+  auto next_command = std::chrono::steady_clock::now();
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (!sim_line && std::chrono::steady_clock::now() < deadline) {
+    if (std::chrono::steady_clock::now() >= next_command) {
+      cdpr_SimCommand command{};
+      command.request_id = ++request_id;
+      command.fault = cdpr_SIM_FAULT_NOISY_SENSOR;
+      command.index = 0;
+      command.noise_stddev = 1.0;
+      command.duration = 0.1;
+      ASSERT_EQ(commands.write(command), dds::WriteResult::ok);
+      next_command = std::chrono::steady_clock::now() + 1s;
+    }
+    const auto data = viewer.client->read_message_data(1, 200ms);
+    if (!data) continue;
+    ::foxglove::Log line;
+    ASSERT_TRUE(line.ParseFromString(data->payload));
+    names.insert(line.name());
+    if (line.name() == "sim" && line.message().find("sim: SimCommand ") == 0) {
+      sim_line = line;
+      sim_line_log_time = data->log_time_ns;
+    }
+  }
+  std::string seen;
+  for (const auto& name : names) seen += " " + name;
+  ASSERT_TRUE(sim_line) << "no /log line of cdpr-sim about a SimCommand within 20 s (names seen:" << seen << ")";
+  EXPECT_EQ(sim_line->level(), ::foxglove::Log::WARNING) << sim_line->message();
+  EXPECT_NE(sim_line->message().find("noisy"), std::string::npos) << sim_line->message();
+  const std::uint64_t stamp_ns = static_cast<std::uint64_t>(sim_line->timestamp().seconds()) * 1'000'000'000ULL +
+                                 static_cast<std::uint64_t>(sim_line->timestamp().nanos());
+  EXPECT_GE(stamp_ns + 1'000'000'000ULL, started_ns);  // wall clock of the log call
+  EXPECT_LE(stamp_ns, wall_ns());
+  EXPECT_EQ(sim_line_log_time, stamp_ns);
+  EXPECT_TRUE(sim_line->file().empty()) << "spdlog::warn records no source location";
 }
 
 }  // namespace

@@ -116,6 +116,7 @@ test("FoxgloveClient subscribes to every advertised channel and decodes it from 
       "/cell/scene",
       "/cell/snapshot",
       "/gateway/session",
+      "/log",
       "/tf",
     ]);
 
@@ -155,6 +156,10 @@ test("FoxgloveClient subscribes to every advertised channel and decodes it from 
     assert.equal(geometry.cell_name, "romp");
     assert.equal(decoded.get("/cell/program").name, "pick_and_place");
     assert.equal(decoded.get("/cell/parts").kind, "PART_EVENT_PICKED");
+    const log = decoded.get("/log");
+    assert.equal(log.name, "trajectory");
+    assert.equal(log.level, "INFO");
+    assert.match(log.message, /^plate [0-9]+ picked$/);
     const session = decoded.get("/gateway/session");
     assert.equal(session.role, "ROLE_OPERATOR");
     assert.equal(session.user_name, "olga");
@@ -254,6 +259,40 @@ function tensionRgb(tension, min, max) {
   const rgb = { ok: 0x2ecc71, near: 0xffb000, limit: 0xff3b30 }[level];
   return [(rgb >> 16) & 0xff, (rgb >> 8) & 0xff, rgb & 0xff].map((c) => c / 255);
 }
+
+test("/log: foxglove.Log with level, name, file:line, message and time", async () => {
+  const client = connect(operatorToken);
+  try {
+    const channels = await withTimeout(new Promise((resolve) => client.on("advertise", resolve)), "advertise");
+    const channel = channels.find((c) => c.topic === "/log");
+    assert.ok(channel, "/log not advertised");
+    assert.equal(channel.schemaName, "foxglove.Log");
+    const type = rootFromDescriptorSet(Buffer.from(channel.schema, "base64")).lookupType(channel.schemaName);
+    assertMatchesFoxgloveSchema(type, foxgloveMessageSchemas.Log);
+    const subscription = client.subscribe(channel.id);
+    const started = BigInt(Date.now()) * 1_000_000n;
+    const line = await withTimeout(
+      new Promise((resolve) => {
+        client.on("message", ({ subscriptionId, data, timestamp }) => {
+          if (subscriptionId !== subscription) return;
+          const bytes = new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
+          resolve({ message: type.toObject(type.decode(bytes), { longs: String, enums: String }), logTime: timestamp });
+        });
+      }),
+      "a /log message",
+    );
+    assert.equal(line.message.level, "INFO");
+    assert.equal(line.message.name, "trajectory");
+    assert.match(line.message.message, /^plate [0-9]+ picked$/);
+    assert.equal(line.message.file, "trajectory_service.cpp");
+    assert.equal(line.message.line, 123);
+    const stamp = BigInt(stampOf(line.message.timestamp));
+    assert.ok(stamp >= started - 1_000_000_000n, `log time ${stamp} before the test started`);
+    assert.equal(line.logTime, stamp, "message log time = the line's time");
+  } finally {
+    client.close();
+  }
+});
 
 test("Foxglove channels: SceneUpdate and FrameTransforms follow the snapshot, cable colours follow the tension", async () => {
   const client = connect(operatorToken);
@@ -377,6 +416,7 @@ test("the live Foxglove layout names advertised topics and fields", async () => 
     for (const config of Object.values(layout.configById)) {
       for (const p of config.paths ?? []) paths.push(p.value);
       if (config.topicPath) paths.push(config.topicPath);
+      if (config.topicToRender) paths.push(config.topicToRender);
       for (const topic of Object.keys(config.topics ?? {})) paths.push(topic);
     }
     assert.ok(paths.length >= 20);

@@ -149,6 +149,7 @@ test("FoxgloveClient over WSS with the test CA decodes every channel", async () 
       "/cell/scene",
       "/cell/snapshot",
       "/gateway/session",
+      "/log",
       "/tf",
     ]);
     assert.equal(decoded.get("/cell/snapshot").cables.length, 8);

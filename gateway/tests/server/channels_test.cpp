@@ -70,8 +70,9 @@ TEST_F(ChannelsTest, AdvertisesEveryHmiChannelWithProtobufSchemas) {
   }
   EXPECT_EQ(topics, (std::set<std::string>{"/cell/snapshot", "/cell/geometry", "/cell/program", "/cell/parts",
                                            "/gateway/session", "/tf", "/cell/scene", "/cell/pose_estimate",
-                                           "/cell/pose_setpoint", "/cell/safety", "/cell/motion"}));
-  EXPECT_EQ(ids.size(), 11U);
+                                           "/cell/pose_setpoint", "/cell/safety", "/cell/motion", "/log"}));
+  EXPECT_EQ(ids.size(), 12U);
+  EXPECT_EQ(channel_named(connected.advertise, "/log").at("schemaName"), "foxglove.Log");
   EXPECT_EQ(channel_named(connected.advertise, "/cell/snapshot").at("schemaName"), "cdpr.hmi.CellSnapshot");
   EXPECT_EQ(channel_named(connected.advertise, "/tf").at("schemaName"), "foxglove.FrameTransforms");
   EXPECT_EQ(channel_named(connected.advertise, "/cell/scene").at("schemaName"), "foxglove.SceneUpdate");

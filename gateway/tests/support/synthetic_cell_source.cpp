@@ -2,6 +2,8 @@
 
 #include "example_cell_messages.hpp"
 
+#include "cdpr/foxglove/cell_scene.hpp"
+
 namespace cdpr::gateway::testing {
 
 SyntheticCellSource::SyntheticCellSource() : SyntheticCellSource(Options{}) {}
@@ -48,6 +50,14 @@ void SyntheticCellSource::run(CellDataSink& sink) {
     if (now >= next_part_event) {
       sink.publish_part_event(example_part_event(plate_id++));
       next_part_event = now + options_.part_event_period;
+      // A log line of a service with the part event (foxglove.Log on /log).
+      ::foxglove::Log line;
+      const auto wall = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                            std::chrono::system_clock::now().time_since_epoch()).count();
+      foxglove_scene::log_line(static_cast<std::uint64_t>(wall), "info", "trajectory",
+                               "plate " + std::to_string(plate_id - 1) + " picked", "trajectory_service.cpp", 123,
+                               line);
+      sink.publish_log(std::move(line));
     }
     next += period;
     std::this_thread::sleep_until(next);

@@ -14,7 +14,7 @@
 namespace cdpr::gateway::testing {
 
 // Test fixture standing in for the DDS bridge: publishes example snapshots from its own thread at
-// a fixed rate (plus geometry, program and part events; cable 8 passes its upper tension limit
+// a fixed rate (plus geometry, program, part events with a log line of "trajectory" each; cable 8 passes its upper tension limit
 // for 0.3 s of every 0.6 s of drive time) and records every command it is given.
 // Not product code: the product bridge is the DDS one.
 class SyntheticCellSource final : public CellBridge {

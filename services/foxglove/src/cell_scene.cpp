@@ -240,7 +240,7 @@ void pose_in_frame(std::uint64_t stamp_ns, const PoseValue& pose, fg::PoseInFram
 }
 
 void log_line(std::uint64_t stamp_ns, std::string_view level, std::string_view name, std::string_view message,
-              std::string_view file, std::uint32_t line_number, fg::Log& out) {
+              std::string_view file, std::uint32_t line_number, fg::Log& out, std::uint32_t dropped_before) {
   out.Clear();
   set_time(stamp_ns, *out.mutable_timestamp());
   fg::Log::Level l = fg::Log::UNKNOWN;
@@ -251,7 +251,9 @@ void log_line(std::uint64_t stamp_ns, std::string_view level, std::string_view n
   else if (level == "critical" || level == "fatal") l = fg::Log::FATAL;
   out.set_level(l);
   out.set_name(std::string(name));
-  out.set_message(std::string(message));
+  std::string text(message);
+  if (dropped_before > 0) text += " [" + std::to_string(dropped_before) + " earlier lines not published]";
+  out.set_message(std::move(text));
   out.set_file(std::string(file));
   out.set_line(line_number);
 }

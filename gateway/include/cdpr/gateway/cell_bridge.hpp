@@ -2,6 +2,7 @@
 
 #include "cdpr/gateway/operator_command.hpp"
 #include "cdpr/proto/hmi.pb.h"
+#include "foxglove/Log.pb.h"
 
 namespace cdpr::gateway {
 
@@ -22,6 +23,8 @@ public:
   virtual void publish_program(hmi::ProgramText program) = 0;
   // One part-traceability event; queued (bounded, the oldest is dropped when full).
   virtual void publish_part_event(hmi::PartEvent event) = 0;
+  // One log line of a service of the cell (/log); queued (bounded, the oldest is dropped when full).
+  virtual void publish_log(::foxglove::Log line) = 0;
 };
 
 // The gateway's connection to a cell (the DDS bridge in production).

@@ -29,8 +29,9 @@ enum class ServerChannel : std::uint32_t {
   pose_setpoint = 9, // /cell/pose_setpoint     foxglove.PoseInFrame
   safety = 10,       // /cell/safety            cdpr.hmi.SafetyStatus (state, stop category, causes)
   motion = 11,       // /cell/motion            cdpr.hmi.MotionStatus
+  log = 12,          // /log                    foxglove.Log (every service's log lines, LogLine)
 };
-inline constexpr std::size_t kServerChannelCount = 11;
+inline constexpr std::size_t kServerChannelCount = 12;
 
 // The topics clients may publish on (client -> server).
 enum class ClientTopic : std::uint8_t { teleop, magnets, program, safety, io, calibration };

@@ -71,6 +71,18 @@ const DdsLogSinkOptions& validated(const DdsLogSinkOptions& options) {
 
 }  // namespace
 
+std::string_view log_level_name(cdpr_LogLevel level) noexcept {
+  switch (level) {
+    case cdpr_LOG_LEVEL_TRACE: return "trace";
+    case cdpr_LOG_LEVEL_DEBUG: return "debug";
+    case cdpr_LOG_LEVEL_INFO: return "info";
+    case cdpr_LOG_LEVEL_WARN: return "warn";
+    case cdpr_LOG_LEVEL_ERROR: return "error";
+    case cdpr_LOG_LEVEL_CRITICAL: break;
+  }
+  return "critical";
+}
+
 DdsLogSink::DdsLogSink(const dds::Publisher& publisher, DdsLogSinkOptions options)
     : options_(validated(options)),
       writer_(std::in_place, publisher, dds::qos_for(dds::TopicKind::log_line, 500.0)),

@@ -10,6 +10,7 @@
 //   /cell/program   when a program load is forwarded (text, then again with the planned path from
 //                   a planner thread) and when MotionStatus reports a program loaded by someone else
 //   /cell/parts     every PartEvent sample
+//   /log            every LogLine sample (the log lines of every service, this one's too) as foxglove.Log
 // HMI -> cell (submit(), any gateway thread, non-blocking: one DDS write of a keep-last writer):
 //   TeleopInput    TeleopCommand (MotionRequest TELEOP_ON before the first input of a lease,
 //                  TELEOP_OFF after the dead-man is released); while the dead-man is held the

@@ -113,8 +113,9 @@ void scene_update(const CellStatic& cell, const CellState& state, bool include_s
 void pose_in_frame(std::uint64_t stamp_ns, const PoseValue& pose, ::foxglove::PoseInFrame& out);
 
 // A log line: level ("trace", "debug", "info", "warning"/"warn", "error", "critical"/"fatal"),
-// logger name, file and line.
+// logger name (the service), file and line (empty / 0 when the line has no source location).
+// With dropped_before > 0 the message ends with "[N earlier lines not published]".
 void log_line(std::uint64_t stamp_ns, std::string_view level, std::string_view name, std::string_view message,
-              std::string_view file, std::uint32_t line, ::foxglove::Log& out);
+              std::string_view file, std::uint32_t line, ::foxglove::Log& out, std::uint32_t dropped_before = 0);
 
 }  // namespace cdpr::foxglove_scene

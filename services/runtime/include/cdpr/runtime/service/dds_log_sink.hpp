@@ -30,6 +30,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -54,6 +55,9 @@ struct DdsLogSinkCounters {
   std::uint64_t published{0};   // lines written on LogLine
   std::uint64_t dropped{0};     // lines left out (rate limit, full ring, failed write)
 };
+
+// "trace", "debug", "info", "warn", "error" or "critical" (the --log-level names).
+[[nodiscard]] std::string_view log_level_name(cdpr_LogLevel level) noexcept;
 
 class DdsLogSink final : public spdlog::sinks::sink {
  public:
