@@ -2,7 +2,9 @@
 #   record_unit_tests       byte-level MCAP writer/reader checks, rotation and budget, conversion
 #   record_node_read_mcap   the reference @mcap/core reader + protobufjs read a file written by the
 #                           C++ writer (needs `npm ci --prefix tests/record/node` once; skipped without it)
-#   RecorderIntegration.*   cdpr-sim + cdpr-recorder processes: tests/integration/recorder_test.cpp
+#   RecorderIntegration.*   cdpr-sim + cdpr-recorder processes (integration/recorder_integration_test.cpp)
+#   RecordedRun.*           cdpr-launch --record: /log and the recording layout's topics
+#                           (integration/recorded_run_integration_test.cpp)
 include(GoogleTest)
 if(NOT TARGET cdpr::recorder_service)
   return()
@@ -27,9 +29,13 @@ endif()
 
 # cdpr-sim + cdpr-control + cdpr-recorder as processes (needs the integration harness).
 if(TARGET cdpr_integration_support AND TARGET cdpr-sim AND TARGET cdpr-control)
-  cdpr_executable(record_integration_tests SOURCES integration/recorder_integration_test.cpp
-                  DEPS cdpr_integration_support cdpr::mcap cdpr::proto cdpr_test_support GTest::gtest_main)
-  add_dependencies(record_integration_tests cdpr-sim cdpr-control cdpr-recorder)
+  cdpr_executable(record_integration_tests
+                  SOURCES integration/recorder_integration_test.cpp integration/recorded_run_integration_test.cpp
+                  DEPS cdpr_integration_support cdpr::mcap cdpr::proto cdpr::foxglove_proto cdpr_test_support
+                       GTest::gtest_main)
+  # The recorded run (recorded_run_integration_test.cpp) is cdpr-launch --record with every service.
+  add_dependencies(record_integration_tests cdpr-sim cdpr-control cdpr-recorder cdpr-launch cdpr-trajectory
+                   cdpr-estimation cdpr-safety)
   gtest_discover_tests(record_integration_tests TEST_PREFIX "record_integration." PROPERTIES
                        LABELS "record;integration" TIMEOUT 240 RESOURCE_LOCK cell_stack DISCOVERY_TIMEOUT 60)
 endif()

@@ -20,7 +20,9 @@
 #include "cdpr/runtime/config/cell_loader.hpp"
 #include "cdpr/runtime/dds/owned_sample.hpp"
 #include "cdpr/runtime/dds/waitset.hpp"
+#include "cdpr/runtime/service/dds_log_sink.hpp"
 #include "cdpr/runtime/service/service_host.hpp"
+#include "foxglove/Log.pb.h"
 
 namespace cdpr::recorder {
 
@@ -162,6 +164,46 @@ class TypedChannel final : public TopicChannel {
   P message_;
 };
 
+// LogLine -> /log (foxglove.Log), every line in order.
+class LogChannel final : public TopicChannel {
+ public:
+  LogChannel(const runtime::ServiceHost& host, std::size_t channel)
+      : reader_(host.subscriber(), make_qos(host.rate_hz())), channel_(channel) {
+    lines_.resize(kTakeBatch);
+  }
+
+  std::size_t drain(RecordingFiles& files, DriveClock& /*clock*/) override {
+    std::size_t total = 0;
+    for (;;) {
+      const dds::TakeResult result = reader_.take_all(std::span(lines_));
+      for (std::size_t i = 0; i < result.count; ++i) {
+        const cdpr_LogLine& l = lines_[i];
+        const auto stamp = static_cast<std::uint64_t>(std::max<std::int64_t>(0, l.stamp_ns));
+        foxglove_scene::log_line(stamp, runtime::log_level_name(l.level), dds::view(l.name), dds::view(l.message),
+                                 dds::view(l.file), l.line, message_, l.dropped_before);
+        files.write(channel_, message_, stamp, stamp);
+      }
+      total += result.count;
+      if (result.count < lines_.size()) break;
+    }
+    return total;
+  }
+
+  [[nodiscard]] const dds::ReaderBase& reader() const override { return reader_; }
+
+ private:
+  static dds::Qos make_qos(double rate_hz) {
+    dds::Qos qos = dds::qos_for(dds::TopicKind::log_line, rate_hz);
+    qos.keep_last(kReaderDepth);
+    return qos;
+  }
+
+  dds::Reader<cdpr_LogLine> reader_;
+  std::size_t channel_;
+  std::vector<cdpr_LogLine> lines_;
+  ::foxglove::Log message_;
+};
+
 const google::protobuf::Descriptor* descriptor_of(const std::string& topic) {
   if (topic == "DriveState") return recording::DriveState::descriptor();
   if (topic == "CableTension") return recording::CableTension::descriptor();
@@ -229,6 +271,9 @@ void add_recorder_options(CLI::App& app, RecorderOptions& options) {
       ->capture_default_str();
   app.add_option("--foxglove-hz", options.foxglove_hz,
                  "[Hz] rate of the Foxglove channels (/tf, /cell/scene, /cell/pose_*) derived from PoseEstimate, 0 = off")
+      ->capture_default_str();
+  app.add_flag("--log-lines,!--no-log-lines", options.log_lines,
+               "record every service's log lines (LogLine) as foxglove.Log on /log")
       ->capture_default_str();
   app.add_option("--prefix", options.prefix, "file name prefix (default cdpr-<partition>)");
 }
@@ -385,6 +430,8 @@ RecorderService::Impl::Impl(RecorderOptions o)
     specs.push_back({"/cell/pose_estimate", ::foxglove::PoseInFrame::descriptor(), {}});
     specs.push_back({"/cell/pose_setpoint", ::foxglove::PoseInFrame::descriptor(), {}});
   }
+  const std::size_t log_channel = specs.size();
+  if (options.log_lines) specs.push_back({"/log", ::foxglove::Log::descriptor(), {}});
   files = std::make_unique<RecordingFiles>(rotation, std::move(specs), file_extras(options, cell, host, rotation));
 
   // DriveState first (the clock), recorded or not; then the others in --topics order.
@@ -395,6 +442,7 @@ RecorderService::Impl::Impl(RecorderOptions o)
     if (topics[i] == "DriveState") continue;
     channels.push_back(make_channel(topics[i], host, i, true, foxglove.get()));
   }
+  if (options.log_lines) channels.push_back(std::make_unique<LogChannel>(host, log_channel));
   for (std::size_t i = 0; i < channels.size(); ++i) {
     waitset.attach(channels[i]->reader(), static_cast<dds::WaitSet::Token>(i + 1));
   }

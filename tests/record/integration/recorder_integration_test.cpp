@@ -103,7 +103,7 @@ TEST(RecorderIntegration, RecordsEveryDriveCycleWithRotationAndBudget) {
     });
     EXPECT_TRUE(result.complete) << path;
     EXPECT_EQ(result.statistics_message_count, result.message_count) << path;
-    EXPECT_EQ(result.channels.size(), 4U);
+    EXPECT_EQ(result.channels.size(), 5U);  // the four topics and /log
     EXPECT_EQ(result.channels.begin()->second.metadata.at("cell"), "romp");
     // Every file attaches the cell file and carries the run's parameters.
     ASSERT_EQ(result.attachments.size(), 1U) << path;

@@ -16,6 +16,8 @@
 //  - Channel metadata: cell name, partition, cell rate and tension limits (used by `cdpr report`).
 //  - When PoseEstimate is recorded, the Foxglove channels /tf, /cell/scene, /cell/pose_estimate and
 //    /cell/pose_setpoint (foxglove.* well-known schemas, foxglove_track.hpp) at --foxglove-hz.
+//  - With --log-lines (the default), /log: every service's log lines (LogLine) as foxglove.Log,
+//    log_time and publish_time = the time of the log call.
 //  - Every file attaches the cell file (media type text/plain) and carries a Metadata record
 //    "cdpr.run" with the run's parameters (cell, partition, domain, rate, limits, topics, version,
 //    compression, chunk and rotation sizes).
@@ -49,6 +51,7 @@ struct RecorderOptions {
   double chunk_kb{1024.0};             // [KiB] MCAP chunk size; 0 = no chunks
   std::string compression{"zstd"};     // chunk compression: zstd, lz4 or none
   double foxglove_hz{50.0};            // [Hz] Foxglove channels from PoseEstimate; 0 = off
+  bool log_lines{true};                // --log-lines / --no-log-lines: /log (foxglove.Log)
   std::string prefix{};                // file prefix; default cdpr-<partition>
 };
 
@@ -60,7 +63,7 @@ struct RecorderOptions {
 
 // Adds the service options (--cell --domain --partition --log-level --log-file) and
 // --topics --out --max-file-mb --max-file-s --max-total-mb --chunk-kb --compression --foxglove-hz
-// --prefix.
+// --log-lines --prefix.
 void add_recorder_options(CLI::App& app, RecorderOptions& options);
 
 // The topic list of --topics, checked; throws std::invalid_argument naming the option and value.
