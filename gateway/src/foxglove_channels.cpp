@@ -34,6 +34,9 @@ void FoxgloveChannels::to_static(const hmi::CellGeometry* geometry, const hmi::P
                              cable.pulley_radius()});
     }
     out.platform_size = point(geometry->platform_size());
+    for (const auto& stand : geometry->stands()) {
+      out.stands.push_back({point(stand.centre()), point(stand.size())});
+    }
     if (geometry->has_workspace()) {
       out.workspace = std::array<scene::Point, 2>{point(geometry->workspace().min()), point(geometry->workspace().max())};
     }

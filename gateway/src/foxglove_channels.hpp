@@ -13,7 +13,7 @@ namespace cdpr::gateway {
 
 // The Foxglove channels of one fan-out tick, derived from the HMI's messages: /tf, /cell/scene,
 // /cell/pose_estimate, /cell/pose_setpoint, /cell/safety and /cell/motion (channel_catalog.hpp).
-// The scene's static entities (frame, pulleys, workspace, path) go out with the first update,
+// The scene's static entities (frame, pulleys, workspace, path, the geometry's stands) go out with the first update,
 // when the geometry or the program changes, and every `static_period` updates for late
 // subscribers. Not thread-safe (the fan-out's strand owns it).
 class FoxgloveChannels {

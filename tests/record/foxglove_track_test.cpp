@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 
+#include <cstdio>
 #include <random>
 
 #include "cdpr/model/cable_geometry.hpp"
@@ -121,6 +122,50 @@ TEST(FoxgloveTrack, StaticEntitiesAboutOnceASecondOfDriveTime) {
   ASSERT_TRUE(track.observe(estimate_at(cell.home, 510), 3));
   ASSERT_NE(track.pose_setpoint(), nullptr);
   EXPECT_DOUBLE_EQ(track.pose_setpoint()->pose().position().z(), 1.5);
+}
+
+TEST(FoxgloveTrack, PlatesRestOnTheirStandsAndTheHeldPlateHangsUnderThePlatform) {
+  const cdpr::CellModel& cell = cdpr::test::cell("romp");
+  FoxgloveTrack track(cell, 1, 500.0);
+  ASSERT_TRUE(track.observe(estimate_at(cell.home, 0), 0));
+  const auto* stands = find_entity(track.scene(), "stands");
+  ASSERT_NE(stands, nullptr);
+  ASSERT_EQ(stands->cubes_size(), 2);
+  const auto* plates = find_entity(track.scene(), "plates");
+  ASSERT_NE(plates, nullptr);
+  ASSERT_EQ(plates->cubes_size(), 2);
+  for (int i = 0; i < 2; ++i) {
+    const cdpr::Plate& plate = cell.plates[static_cast<std::size_t>(i)];
+    // Stand: the plate's footprint from the floor to its bottom face; the plate on top of it.
+    EXPECT_DOUBLE_EQ(stands->cubes(i).pose().position().x(), plate.position.x());
+    EXPECT_DOUBLE_EQ(stands->cubes(i).pose().position().y(), plate.position.y());
+    EXPECT_DOUBLE_EQ(stands->cubes(i).size().z(), plate.position.z() - plate.size.z());
+    EXPECT_DOUBLE_EQ(plates->cubes(i).pose().position().x(), plate.position.x());
+    EXPECT_DOUBLE_EQ(plates->cubes(i).pose().position().z(), plate.position.z() - plate.size.z() / 2.0);
+    EXPECT_DOUBLE_EQ(plates->cubes(i).size().y(), plate.size.y());
+  }
+
+  // The simulator says M2 is held: it hangs under the platform and follows the estimate.
+  cdpr_SimTruth truth{};
+  std::snprintf(truth.attached_plate_id, sizeof truth.attached_plate_id, "%s", "M2");
+  track.observe(truth);
+  cdpr::Pose pose = cell.home;
+  pose.position += cdpr::Vec3(0.2, -0.1, 0.05);
+  ASSERT_TRUE(track.observe(estimate_at(pose, 1), 1));
+  plates = find_entity(track.scene(), "plates");
+  ASSERT_NE(plates, nullptr);
+  ASSERT_EQ(plates->cubes_size(), 2);
+  const double below = cell.platform_size.z() / 2.0 + cell.plates[1].size.z() / 2.0;
+  EXPECT_NEAR(plates->cubes(1).pose().position().x(), pose.position.x(), 1e-12);
+  EXPECT_NEAR(plates->cubes(1).pose().position().y(), pose.position.y(), 1e-12);
+  EXPECT_NEAR(plates->cubes(1).pose().position().z(), pose.position.z() - below, 1e-12);
+  EXPECT_DOUBLE_EQ(plates->cubes(0).pose().position().x(), cell.plates[0].position.x());  // M1 still on its stand
+
+  // Released: M2 stays where it was let go.
+  track.observe(cdpr_SimTruth{});
+  ASSERT_TRUE(track.observe(estimate_at(cell.home, 2), 2));
+  plates = find_entity(track.scene(), "plates");
+  EXPECT_NEAR(plates->cubes(1).pose().position().z(), pose.position.z() - below, 1e-12);
 }
 
 }  // namespace

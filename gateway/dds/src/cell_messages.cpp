@@ -1,5 +1,7 @@
 #include "cdpr/gateway_dds/cell_messages.hpp"
 
+#include "cdpr/model/plate_poses.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <exception>
@@ -55,6 +57,14 @@ hmi::CellGeometry make_cell_geometry(const CellModel& cell, std::uint64_t stamp_
     info.set_width(width);
     info.set_height(height);
     info.set_horizontal_fov(2.0 * std::atan(std::tan(camera.vertical_fov / 2.0) * width / height));
+  }
+  for (const Plate& plate : cell.plates) {
+    const auto stand = plate_stand(plate);
+    if (!stand) continue;
+    auto& message = *geometry.add_stands();
+    message.set_plate(plate.id);
+    set_vector(stand->centre, *message.mutable_centre());
+    set_vector(stand->size, *message.mutable_size());
   }
   geometry.set_magnet_count(static_cast<std::uint32_t>(cell.magnets.size()));
   set_vector(cell.platform_size, *geometry.mutable_platform_size());

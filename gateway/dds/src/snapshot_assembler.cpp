@@ -119,14 +119,8 @@ int plate_index(const CellModel& cell, std::string_view name) {
 }
 
 SnapshotAssembler::SnapshotAssembler(const CellModel& cell, SnapshotOptions options)
-    : cell_(&cell), options_(options) {
+    : cell_(&cell), options_(options), plates_(cell) {
   geometry_.reset(cell);
-  plates_.resize(cell.plates.size());
-  for (std::size_t i = 0; i < cell.plates.size(); ++i) {
-    const auto& plate = cell.plates[i];
-    // The cell file gives the centre of the top face at rest; the HMI wants the plate centre.
-    plates_[i].pose.position = plate.position - Vec3(0.0, 0.0, plate.size.z() / 2.0);
-  }
 }
 
 void SnapshotAssembler::update_plates(const CellInputs& in, const std::optional<Pose>& platform) {
@@ -134,20 +128,7 @@ void SnapshotAssembler::update_plates(const CellInputs& in, const std::optional<
   if (in.truth) {
     attached = plate_index(*cell_, bounded(in.truth->attached_plate_id, sizeof in.truth->attached_plate_id));
   }
-  for (std::size_t i = 0; i < plates_.size(); ++i) {
-    PlateTrack& track = plates_[i];
-    const bool now = static_cast<int>(i) == attached && platform.has_value();
-    if (now && !track.attached) {
-      // Picked: keep where it sits relative to the platform (just under its bottom face).
-      track.offset = Pose{};
-      track.offset.position = Vec3(0.0, 0.0, -cell_->platform_size.z() / 2.0 - cell_->plates[i].size.z() / 2.0);
-    }
-    if (now) {
-      track.pose.position = platform->position + platform->rotation * track.offset.position;
-      track.pose.rotation = platform->rotation;
-    }
-    track.attached = now;
-  }
+  plates_.update(attached, platform);
 }
 
 void SnapshotAssembler::assemble(const CellInputs& in, hmi::CellSnapshot& out) {
@@ -229,10 +210,10 @@ void SnapshotAssembler::assemble(const CellInputs& in, hmi::CellSnapshot& out) {
     message.set_id(static_cast<std::uint32_t>(p + 1));
     message.set_name(plate.id);
     message.set_category(plate.category);
-    set_pose(plates_[p].pose, *message.mutable_pose());
+    set_pose(plates_.plates()[p].pose, *message.mutable_pose());
     set_vector(plate.size, *message.mutable_size());
     message.set_mass(plate.mass);
-    message.set_attached(plates_[p].attached);
+    message.set_attached(plates_.plates()[p].attached);
   }
   if (in.io) {
     auto& io = *out.mutable_io();

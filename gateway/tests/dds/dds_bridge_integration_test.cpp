@@ -8,6 +8,7 @@
 //  - an operator's single dead-man input (then silence) becomes TELEOP_ON and a TeleopCommand
 //    stream repeated by the gateway (same seq) until the lease times out, then one stop
 //    (dead-man released, zero twist) and nothing more;
+//  - /cell/scene: the stands of the cell file under the plates at rest, the plates on them;
 //  - /log: the log lines of the services (here cdpr-sim's answer to a SimCommand) arrive as
 //    foxglove.Log with level, name, message and time.
 // There is no cdpr-estimation / cdpr-trajectory here: the test stands in for trajectory with one
@@ -36,7 +37,9 @@
 #include "cdpr/runtime/config/calibration_file.hpp"
 #include "cdpr/runtime/dds/owned_sample.hpp"
 #include "cdpr/test/test_cells.hpp"
+#include "cdpr/model/plate_poses.hpp"
 #include "example_cell_messages.hpp"
+#include "foxglove/SceneUpdate.pb.h"
 #include "foxglove/Log.pb.h"
 #include "foxglove_test_client.hpp"
 
@@ -512,6 +515,77 @@ TEST(GatewayDdsBridge, TheServicesLogLinesReachFoxgloveClientsOnLog) {
   EXPECT_LE(stamp_ns, wall_ns());
   EXPECT_EQ(sim_line_log_time, stamp_ns);
   EXPECT_TRUE(sim_line->file().empty()) << "spdlog::warn records no source location";
+}
+
+
+TEST(GatewayDdsBridge, TheLiveSceneShowsTheStandsOfTheCellFileAndThePlatesOnThem) {
+  const CellModel& cell = test::cell("romp");
+  TestEnvironment env("romp");
+  const auto tokens = env.log_directory() / "gateway.tokens";
+  std::ofstream(tokens) << "viewer vera " << kViewerToken << "\n";
+  std::filesystem::permissions(tokens, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+
+  launch::ProcessGroup group(env.group_options());
+  group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 200}));
+  group.start(env.service("control", {"--architecture", "PCE", "--known-mass", std::to_string(cell.platform.mass)}));
+  group.start(gateway_process(env, tokens));
+  const auto ready = group.wait_ready({"sim", "control", "gateway"}, kReadyTimeout);
+  ASSERT_TRUE(ready) << ready.message;
+  // Stand-in for cdpr-trajectory: hold the true start pose, so that the gateway shows a pose.
+  DdsProbe probe(env);
+  auto truths = probe.reader<cdpr_SimTruth>(8);
+  auto setpoints = probe.writer<cdpr_PlatformSetpoint>();
+  ASSERT_TRUE(truths.wait_for_data(kDiscoveryTimeout)) << "no SimTruth";
+  cdpr_SimTruth truth{};
+  ASSERT_GT(truths.take_latest(truth).count, 0U);
+  ASSERT_TRUE(setpoints.wait_for_readers(2, kDiscoveryTimeout));
+  cdpr_PlatformSetpoint setpoint{};
+  setpoint.cycle = truth.cycle;
+  for (int i = 0; i < 3; ++i) setpoint.position[i] = truth.position[i];
+  for (int i = 0; i < 4; ++i) setpoint.orientation[i] = truth.orientation[i];
+  setpoint.mode = cdpr_MOTION_MODE_HOLD;
+  ASSERT_EQ(setpoints.write(setpoint), dds::WriteResult::ok);
+
+  const std::uint16_t port = gateway_port(group, 15s);
+  ASSERT_NE(port, 0) << "no 'listening on' line in the gateway log";
+  Client viewer = connect(port, kViewerToken);
+  ASSERT_TRUE(viewer.client);
+  const std::uint32_t scene_channel = FoxgloveTestClient::channel_id(viewer.advertise, "/cell/scene");
+  ASSERT_NE(scene_channel, 0U);
+  ASSERT_TRUE(viewer.client->subscribe(1, scene_channel));
+
+  std::optional<::foxglove::SceneEntity> stands;
+  std::optional<::foxglove::SceneEntity> plates;
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while ((!stands || !plates) && std::chrono::steady_clock::now() < deadline) {
+    const auto data = viewer.client->read_message_data(1, 2s);
+    if (!data) continue;
+    ::foxglove::SceneUpdate update;
+    ASSERT_TRUE(update.ParseFromString(data->payload));
+    for (const auto& entity : update.entities()) {
+      if (entity.id() == "stands") stands = entity;
+      if (entity.id() == "plates" && entity.cubes_size() > 0) plates = entity;
+    }
+  }
+  ASSERT_TRUE(stands) << "no 'stands' entity on /cell/scene within 20 s";
+  ASSERT_TRUE(plates) << "no 'plates' entity with cubes on /cell/scene within 20 s";
+  ASSERT_EQ(stands->cubes_size(), static_cast<int>(cell.plates.size()));
+  ASSERT_EQ(plates->cubes_size(), static_cast<int>(cell.plates.size()));
+  for (int i = 0; i < stands->cubes_size(); ++i) {
+    const Plate& plate = cell.plates[static_cast<std::size_t>(i)];
+    const auto expected = plate_stand(plate);
+    ASSERT_TRUE(expected) << plate.id;
+    const auto& cube = stands->cubes(i);
+    EXPECT_DOUBLE_EQ(cube.pose().position().x(), expected->centre.x()) << plate.id;
+    EXPECT_DOUBLE_EQ(cube.pose().position().y(), expected->centre.y()) << plate.id;
+    EXPECT_DOUBLE_EQ(cube.pose().position().z(), expected->centre.z()) << plate.id;
+    EXPECT_DOUBLE_EQ(cube.size().z(), expected->size.z()) << plate.id;
+    EXPECT_DOUBLE_EQ(cube.size().x(), plate.size.x()) << plate.id;
+    // Nothing is held at start: the plate lies on its stand (its bottom face on the stand's top).
+    const auto& on_top = plates->cubes(i);
+    EXPECT_DOUBLE_EQ(on_top.pose().position().x(), plate.position.x()) << plate.id;
+    EXPECT_DOUBLE_EQ(on_top.pose().position().z() - on_top.size().z() / 2.0, expected->size.z()) << plate.id;
+  }
 }
 
 }  // namespace

@@ -251,6 +251,19 @@ TEST(CellMessages, GeometryComesFromTheCellFile) {
     EXPECT_DOUBLE_EQ(g.workspace().max().z(), cell.workspace.max.z());
     EXPECT_DOUBLE_EQ(g.home_pose().position().y(), cell.home.position.y());
   }
+  // ROMP's plates rest on stands 0.5 m high (cell file rest_position_m): one stand under each.
+  const CellModel& romp = test::cell("romp");
+  const hmi::CellGeometry g = make_cell_geometry(romp);
+  ASSERT_EQ(g.stands_size(), 2);
+  for (int i = 0; i < 2; ++i) {
+    const Plate& plate = romp.plates[static_cast<std::size_t>(i)];
+    EXPECT_EQ(g.stands(i).plate(), plate.id);
+    EXPECT_DOUBLE_EQ(g.stands(i).centre().x(), plate.position.x());
+    EXPECT_DOUBLE_EQ(g.stands(i).centre().y(), plate.position.y());
+    EXPECT_DOUBLE_EQ(g.stands(i).size().z(), plate.position.z() - plate.size.z());  // floor to the plate's bottom
+    EXPECT_DOUBLE_EQ(g.stands(i).centre().z(), (plate.position.z() - plate.size.z()) / 2.0);
+    EXPECT_DOUBLE_EQ(g.stands(i).size().x(), plate.size.x());
+  }
 }
 
 TEST(CellMessages, PlannedPathOfABuiltinEndsWhereTheTrajectoryEnds) {

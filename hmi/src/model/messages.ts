@@ -215,6 +215,13 @@ export interface CellGeometry {
   magnet_count: number;
   platform_size: Vector3 | null;
   magnets?: MagnetGeometry[]; // where the magnets sit (empty from older gateways)
+  stands?: StandGeometry[]; // the stands the plates rest on (empty from older gateways)
+}
+
+export interface StandGeometry {
+  plate: string; // the plate that rests on it (cell file id)
+  centre: Vector3 | null; // [m] box centre, base frame
+  size: Vector3 | null; // [m] extent, from the floor to the plate's bottom face
 }
 
 export interface MagnetGeometry {

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <string_view>
 
 namespace cdpr::recorder {
 
@@ -23,7 +25,8 @@ scene::PoseValue pose_value(const double (&position)[3], const double (&wxyz)[4]
 FoxgloveTrack::FoxgloveTrack(const CellModel& cell, std::uint32_t decimation, double rate_hz)
     : cell_(cell),
       decimation_(std::max<std::uint32_t>(1, decimation)),
-      static_period_cycles_(static_cast<std::uint64_t>(std::max(1.0, std::round(rate_hz)))) {
+      static_period_cycles_(static_cast<std::uint64_t>(std::max(1.0, std::round(rate_hz)))),
+      plates_(cell) {
   for (int i = 0; i < kCableCount; ++i) {
     const auto& pulley = cell.pulleys[static_cast<std::size_t>(i)];
     static_.pulleys.push_back({point(cell.exit_points.col(i)), point(pulley.swivel_axis), pulley.radius});
@@ -33,11 +36,7 @@ FoxgloveTrack::FoxgloveTrack(const CellModel& cell, std::uint32_t decimation, do
     static_.workspace = std::array<scene::Point, 2>{point(cell.workspace.min), point(cell.workspace.max)};
   }
   for (const Plate& plate : cell.plates) {
-    // The stand under a plate at rest: the plate's footprint, from the floor to the plate's
-    // bottom face (position is the centre of its top face).
-    const double top = plate.position.z() - plate.size.z();
-    if (top <= 0.0) continue;
-    static_.stands.push_back({{plate.position.x(), plate.position.y(), 0.5 * top}, {plate.size.x(), plate.size.y(), top}});
+    if (const auto stand = plate_stand(plate)) static_.stands.push_back({point(stand->centre), point(stand->size)});
   }
   state_.cables.resize(kCableCount);
   for (auto& c : state_.cables) {
@@ -56,6 +55,14 @@ void FoxgloveTrack::observe(const cdpr_CableTension& tension) {
   for (int i = 0; i < kCableCount; ++i) {
     state_.cables[static_cast<std::size_t>(i)].tension =
         tension.sensor_status[i] == cdpr_SENSOR_OK ? tension.t[i] : std::nan("");
+  }
+}
+
+void FoxgloveTrack::observe(const cdpr_SimTruth& truth) {
+  const std::string_view id(truth.attached_plate_id, strnlen(truth.attached_plate_id, sizeof truth.attached_plate_id));
+  attached_plate_ = -1;
+  for (std::size_t i = 0; i < cell_.plates.size(); ++i) {
+    if (!id.empty() && cell_.plates[i].id == id) attached_plate_ = static_cast<int>(i);
   }
 }
 
@@ -82,6 +89,15 @@ bool FoxgloveTrack::observe(const cdpr_PoseEstimate& estimate, std::uint64_t sta
       c.tangent_point.reset();
       c.anchor_point.reset();
     }
+  }
+  plates_.update(attached_plate_, pose);
+  state_.plates.resize(cell_.plates.size());
+  for (std::size_t i = 0; i < cell_.plates.size(); ++i) {
+    const Plate& plate = cell_.plates[i];
+    const PlatePose& where = plates_.plates()[i];
+    const Eigen::Quaterniond q(where.pose.rotation);
+    state_.plates[i] = {plate.id, plate.category, {point(where.pose.position), {q.x(), q.y(), q.z(), q.w()}},
+                        point(plate.size), where.attached};
   }
   const bool include_static =
       !last_static_cycle_ || estimate.cycle < *last_static_cycle_ || estimate.cycle - *last_static_cycle_ >= static_period_cycles_;

@@ -89,7 +89,8 @@ struct FoxgloveOutput {
       files.write(scene, track.scene(), log_time, publish_time);
       files.write(pose_estimate, track.pose_estimate(), log_time, publish_time);
       if (const auto* setpoint = track.pose_setpoint()) files.write(pose_setpoint, *setpoint, log_time, publish_time);
-    } else if constexpr (std::is_same_v<T, cdpr_PlatformSetpoint> || std::is_same_v<T, cdpr_CableTension>) {
+    } else if constexpr (std::is_same_v<T, cdpr_PlatformSetpoint> || std::is_same_v<T, cdpr_CableTension> ||
+                         std::is_same_v<T, cdpr_SimTruth>) {
       track.observe(sample);
     }
   }

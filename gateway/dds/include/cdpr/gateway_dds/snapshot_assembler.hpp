@@ -22,6 +22,7 @@
 
 #include "cdpr/model/cable_geometry.hpp"
 #include "cdpr/model/cell_model.hpp"
+#include "cdpr/model/plate_poses.hpp"
 #include "cdpr/proto/hmi.pb.h"
 #include "idl/dds/control.h"
 #include "idl/dds/drive.h"
@@ -65,17 +66,12 @@ class SnapshotAssembler {
   [[nodiscard]] const CellModel& cell() const noexcept { return *cell_; }
 
  private:
-  struct PlateTrack {
-    Pose pose;             // plate centre in F_b
-    bool attached = false;
-    Pose offset;           // plate centre in F_p while attached
-  };
   void update_plates(const CellInputs& in, const std::optional<Pose>& platform);
 
   const CellModel* cell_;
   SnapshotOptions options_;
   CableGeometry geometry_;
-  std::vector<PlateTrack> plates_;
+  PlatePoses plates_;
 };
 
 // Helpers shared with the bridge and the tests.

@@ -2,10 +2,11 @@
 // FoxgloveTrack: the cell in Foxglove's well-known schemas for recordings, so that Foxglove's 3D
 // panel shows a recording like the live gateway (services/foxglove/include/cdpr/foxglove/
 // cell_scene.hpp). Fed with the recorded DDS samples (PoseEstimate, PlatformSetpoint,
-// CableTension); every `decimation`-th valid PoseEstimate cycle it computes IGM II (pulley model)
+// CableTension, SimTruth); every `decimation`-th valid PoseEstimate cycle it computes IGM II (pulley model)
 // at the estimated pose and produces /tf (foxglove.FrameTransforms), /cell/scene
 // (foxglove.SceneUpdate: cables from A'_i to B_i coloured by tension against the limits, the
-// platform, the frame, pulleys, workspace box and the plate stands), /cell/pose_estimate and
+// platform, the frame, pulleys, workspace box, the plate stands and the plates where SimTruth
+// says they are: at rest on their stands, or held under the magnets), /cell/pose_estimate and
 // /cell/pose_setpoint (foxglove.PoseInFrame). The scene's static entities are included about once
 // a second of drive time. DDS-free: it receives the C structs.
 #include <cstdint>
@@ -14,9 +15,11 @@
 #include "cdpr/foxglove/cell_scene.hpp"
 #include "cdpr/model/cable_geometry.hpp"
 #include "cdpr/model/cell_model.hpp"
+#include "cdpr/model/plate_poses.hpp"
 #include "idl/dds/drive.h"
 #include "idl/dds/estimation.h"
 #include "idl/dds/motion.h"
+#include "idl/dds/sim.h"
 
 namespace cdpr::recorder {
 
@@ -27,6 +30,8 @@ class FoxgloveTrack {
 
   void observe(const cdpr_PlatformSetpoint& setpoint);
   void observe(const cdpr_CableTension& tension);
+  // The plate the magnets hold (attached_plate_id); plates not named in the cell file: none.
+  void observe(const cdpr_SimTruth& truth);
   // True when this estimate is due: then the messages below hold the new state.
   [[nodiscard]] bool observe(const cdpr_PoseEstimate& estimate, std::uint64_t stamp_ns);
 
@@ -48,6 +53,8 @@ class FoxgloveTrack {
   foxglove_scene::CellStatic static_;
   foxglove_scene::CellState state_;
   CableGeometry geometry_;
+  PlatePoses plates_;
+  int attached_plate_{-1};  // index into cell.plates, -1: none
   ::foxglove::FrameTransforms transforms_;
   ::foxglove::SceneUpdate scene_;
   ::foxglove::PoseInFrame pose_estimate_;
