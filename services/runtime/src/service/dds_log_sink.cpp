@@ -182,6 +182,12 @@ void DdsLogSink::stop() {
     (void)writer_->wait_for_acknowledgments(kStopDelivery);
     writer_.reset();
   }
+  // The sink stays installed on its logger (removing it would race with other threads' log
+  // calls): it keeps no ring once stopped.
+  const std::lock_guard lock(mutex_);
+  std::vector<Slot>().swap(slots_);
+  head_ = 0;
+  count_ = 0;
 }
 
 DdsLogSinkCounters DdsLogSink::counters() const {
