@@ -34,6 +34,7 @@ TEST(TopicTraits, HeapFreeFlagMatchesTheSerializationProgram) {
   expect_traits_match_descriptor<cdpr_SimTruth>();
   expect_traits_match_descriptor<cdpr_SimCommand>();
   expect_traits_match_descriptor<cdpr_AuditRecord>();
+  expect_traits_match_descriptor<cdpr_LogLine>();
 }
 
 TEST(TopicTraits, CableArraysHoldEightCables) {

@@ -28,9 +28,10 @@ enum class TopicKind : std::uint8_t {
   sim_command,
   calibration_torque,
   audit_record,
+  log_line,
 };
 
-inline constexpr std::size_t kTopicKindCount = 20;
+inline constexpr std::size_t kTopicKindCount = 21;
 
 inline constexpr std::array<TopicKind, kTopicKindCount> kAllTopicKinds{
     TopicKind::drive_state,      TopicKind::cable_tension,  TopicKind::drive_command,
@@ -39,7 +40,7 @@ inline constexpr std::array<TopicKind, kTopicKindCount> kAllTopicKinds{
     TopicKind::part_event,       TopicKind::payload_estimate, TopicKind::pose_estimate,
     TopicKind::control_status,   TopicKind::safety_state,   TopicKind::safety_request,
     TopicKind::service_status,   TopicKind::sim_truth,      TopicKind::sim_command,
-    TopicKind::calibration_torque, TopicKind::audit_record};
+    TopicKind::calibration_torque, TopicKind::audit_record, TopicKind::log_line};
 
 // DDS topic name, equal to the IDL type name ("DriveState", ...).
 [[nodiscard]] constexpr std::string_view topic_name(TopicKind kind) noexcept {
@@ -64,6 +65,7 @@ inline constexpr std::array<TopicKind, kTopicKindCount> kAllTopicKinds{
     case TopicKind::sim_command: return "SimCommand";
     case TopicKind::calibration_torque: return "CalibrationTorque";
     case TopicKind::audit_record: return "AuditRecord";
+    case TopicKind::log_line: return "LogLine";
   }
   return "";
 }
