@@ -288,22 +288,31 @@ TEST_F(AuditTest, EveryCommandKindGivesOneLineWithItsNameAndAnswer) {
   // 8 program + magnet + 2 io + 3 teleop + e-stop (operator) + 2 calibration + reset (maintainer)
   ASSERT_TRUE(source_->wait_for_commands(8 + 1 + 2 + 3 + 1 + 2 + 1, 5s));
 
-  // name -> (answer, name of the issuer) of every command line
-  std::multimap<std::string, nlohmann::json> by_command;
-  for (int attempt = 0; attempt < 50; ++attempt) {
-    by_command.clear();
-    for (const auto& line : audit_lines()) {
-      by_command.emplace(line.at("command").get<std::string>(), line);
-    }
-    if (by_command.count("safety.reset") == 2) {
-      break;
-    }
-    std::this_thread::sleep_for(20ms);
-  }
   const std::vector<std::string> accepted_by_olga{
       "program.load_text", "program.load_builtin", "program.start", "program.pause",   "program.resume",
       "program.abort",     "program.home",         "program.move_to", "magnets",       "io.water_jet",
       "io.tool_axis",      "teleop.lease_taken",   "teleop.lease_released", "safety.estop"};
+  // name -> (answer, name of the issuer) of every command line. The two connections' commands are
+  // audited on their own connections' threads (an e-stop after it is forwarded): wait until every
+  // expected line is written, whatever their order.
+  std::multimap<std::string, nlohmann::json> by_command;
+  const auto every_line_written = [&] {
+    for (const auto& name : accepted_by_olga) {
+      if (by_command.count(name) == 0) return false;
+    }
+    return by_command.count("calibration.start") > 0 && by_command.count("calibration.abort") > 0 &&
+           by_command.count("safety.reset") == 2;
+  };
+  for (const auto until = std::chrono::steady_clock::now() + 5s; std::chrono::steady_clock::now() < until;) {
+    by_command.clear();
+    for (const auto& line : audit_lines()) {
+      by_command.emplace(line.at("command").get<std::string>(), line);
+    }
+    if (every_line_written()) {
+      break;
+    }
+    std::this_thread::sleep_for(20ms);
+  }
   for (const auto& name : accepted_by_olga) {
     ASSERT_EQ(by_command.count(name), 1U) << name;
     const auto& line = by_command.find(name)->second;
