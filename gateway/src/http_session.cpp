@@ -307,11 +307,15 @@ void HttpSession::handle_session_api(const Request& request) {
   case http::verb::delete_: {
     const auto cookie = session_cookie(request);
     const auto identity = cookie ? context_.logins.find(*cookie, now) : std::nullopt;
-    if (cookie) {
-      (void)context_.logins.revoke(*cookie);
-    }
+    const bool ended = cookie && context_.logins.revoke(*cookie);
     context_.audit_event("logout", identity.has_value(), identity ? "" : "no live login session",
                          identity ? &*identity : nullptr, remote_);
+    if (ended) {
+      // The session's open WebSockets end with it ("access revoked"), as after a token reload.
+      for (const auto& session : context_.sessions.sessions()) {
+        session->revalidate();
+      }
+    }
     std::string clear = std::string(session_cookie_name) + "=; Path=/; HttpOnly; SameSite=Strict; Max-Age=0";
     if (context_.tls) {
       clear += "; Secure";

@@ -94,6 +94,32 @@ struct Client {
   nlohmann::json advertise;
 };
 
+// The test's token file, owner-only as the gateway requires: "ROLE NAME TOKEN" lines.
+std::filesystem::path write_tokens(const TestEnvironment& env, const std::string& lines) {
+  const auto tokens = env.log_directory() / "gateway.tokens";
+  std::ofstream(tokens) << lines;
+  std::filesystem::permissions(tokens, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+  return tokens;
+}
+
+// cdpr-sim (lockstep), cdpr-control (PCE with the platform's mass) and cdpr-gateway with one viewer
+// token on the ROMP cell; the gateway's port, or 0 after a failure (reported).
+std::uint16_t start_sim_control_gateway(const TestEnvironment& env, launch::ProcessGroup& group) {
+  const CellModel& cell = test::cell("romp");
+  group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 200}));
+  group.start(env.service("control", {"--architecture", "PCE", "--known-mass", std::to_string(cell.platform.mass)}));
+  group.start(gateway_process(env, write_tokens(env, std::string("viewer vera ") + kViewerToken + "\n")));
+  const auto ready = group.wait_ready({"sim", "control", "gateway"}, kReadyTimeout);
+  if (!ready) {
+    ADD_FAILURE() << ready.message;
+    return 0;
+  }
+  const std::uint16_t port = gateway_port(group, 15s);
+  if (port == 0) ADD_FAILURE() << "no 'listening on' line in the gateway log";
+  return port;
+}
+
+
 Client connect(std::uint16_t port, const std::string& token) {
   Client c;
   auto result = FoxgloveTestClient::connect(port, token);
@@ -446,20 +472,10 @@ TEST(GatewayDdsBridge, AMaintainerRunsTheManualCalibrationOnTheHomeStops) {
 
 
 TEST(GatewayDdsBridge, TheServicesLogLinesReachFoxgloveClientsOnLog) {
-  const CellModel& cell = test::cell("romp");
   TestEnvironment env("romp");
-  const auto tokens = env.log_directory() / "gateway.tokens";
-  std::ofstream(tokens) << "viewer vera " << kViewerToken << "\n";
-  std::filesystem::permissions(tokens, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
-
   launch::ProcessGroup group(env.group_options());
-  group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 200}));
-  group.start(env.service("control", {"--architecture", "PCE", "--known-mass", std::to_string(cell.platform.mass)}));
-  group.start(gateway_process(env, tokens));
-  const auto ready = group.wait_ready({"sim", "control", "gateway"}, kReadyTimeout);
-  ASSERT_TRUE(ready) << ready.message;
-  const std::uint16_t port = gateway_port(group, 15s);
-  ASSERT_NE(port, 0) << "no 'listening on' line in the gateway log";
+  const std::uint16_t port = start_sim_control_gateway(env, group);
+  ASSERT_NE(port, 0);
 
   Client viewer = connect(port, kViewerToken);
   ASSERT_TRUE(viewer.client);
@@ -526,17 +542,11 @@ TEST(GatewayDdsBridge, TheServicesLogLinesReachFoxgloveClientsOnLog) {
 TEST(GatewayDdsBridge, TheLiveSceneShowsTheStandsOfTheCellFileAndThePlatesOnThem) {
   const CellModel& cell = test::cell("romp");
   TestEnvironment env("romp");
-  const auto tokens = env.log_directory() / "gateway.tokens";
-  std::ofstream(tokens) << "viewer vera " << kViewerToken << "\n";
-  std::filesystem::permissions(tokens, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
-
   launch::ProcessGroup group(env.group_options());
-  group.start(sim_process(env, {.mode = "lockstep", .lockstep_timeout_ms = 200}));
-  group.start(env.service("control", {"--architecture", "PCE", "--known-mass", std::to_string(cell.platform.mass)}));
-  group.start(gateway_process(env, tokens));
-  const auto ready = group.wait_ready({"sim", "control", "gateway"}, kReadyTimeout);
-  ASSERT_TRUE(ready) << ready.message;
-  // Stand-in for cdpr-trajectory: hold the true start pose, so that the gateway shows a pose.
+  const std::uint16_t port = start_sim_control_gateway(env, group);
+  ASSERT_NE(port, 0);
+  // The test holds the true start pose on PlatformSetpoint (no cdpr-trajectory in this test), so
+  // that the gateway shows a pose.
   DdsProbe probe(env);
   auto truths = probe.reader<cdpr_SimTruth>(8);
   auto setpoints = probe.writer<cdpr_PlatformSetpoint>();
@@ -551,8 +561,6 @@ TEST(GatewayDdsBridge, TheLiveSceneShowsTheStandsOfTheCellFileAndThePlatesOnThem
   setpoint.mode = cdpr_MOTION_MODE_HOLD;
   ASSERT_EQ(setpoints.write(setpoint), dds::WriteResult::ok);
 
-  const std::uint16_t port = gateway_port(group, 15s);
-  ASSERT_NE(port, 0) << "no 'listening on' line in the gateway log";
   Client viewer = connect(port, kViewerToken);
   ASSERT_TRUE(viewer.client);
   const std::uint32_t scene_channel = FoxgloveTestClient::channel_id(viewer.advertise, "/cell/scene");

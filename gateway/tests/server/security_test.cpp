@@ -411,5 +411,38 @@ TEST_F(AuditTest, ACookieConnectionIsClosedWhenItsLoginSessionExpiresAndTheExpir
   EXPECT_TRUE(expired[0].at("address").get<std::string>().starts_with("127.0.0.1:")) << expired[0];
 }
 
+TEST_F(AuditTest, LoggingOutClosesTheSessionsWebSocketAndNoOther) {
+  const std::string cookie = login(operator_token_);
+  FoxgloveTestClient::ConnectOptions by_cookie;
+  by_cookie.cookie = cookie;
+  by_cookie.origin = own_origin();
+  auto olga = FoxgloveTestClient::connect(server_->port(), by_cookie);
+  ASSERT_TRUE(olga.client) << olga.error << " " << olga.http_status << " " << olga.body;
+  const std::string other_cookie = login(operator_token_);  // a second login of the same operator
+  FoxgloveTestClient::ConnectOptions by_other;
+  by_other.cookie = other_cookie;
+  by_other.origin = own_origin();
+  auto other = FoxgloveTestClient::connect(server_->port(), by_other);
+  ASSERT_TRUE(other.client) << other.error;
+  const auto advertise = other.client->read_op("advertise", 5s);
+  ASSERT_TRUE(advertise);
+
+  HttpRequestOptions logout;
+  logout.method = "DELETE";
+  logout.target = "/api/session";
+  logout.cookie = cookie;
+  logout.origin = own_origin();
+  const auto reply = http_request(server_->port(), logout);
+  ASSERT_EQ(reply.status, 200U) << reply.error << reply.body;
+
+  const auto closed = olga.client->read_until_closed(5s);
+  ASSERT_EQ(closed.kind, FoxgloveTestClient::Frame::Kind::closed);
+  EXPECT_EQ(closed.close_code, 1008);
+  EXPECT_EQ(closed.close_reason, "access revoked");
+  // The other login session's connection is still served.
+  ASSERT_TRUE(other.client->subscribe(3, FoxgloveTestClient::channel_id(*advertise, "/gateway/session")));
+  EXPECT_TRUE(other.client->read_message_data(3, 5s)) << "the other session's connection no longer answers";
+}
+
 } // namespace
 } // namespace cdpr::gateway::testing
