@@ -475,27 +475,40 @@ void FaultScenario::write_row(const std::string& name, const Reaction& reaction,
   row["services_down"] = reaction.services_down;
   row["recovered"] = reaction.recovered;
   row["recovery"] = reaction.recovery_note;
+  row["checks_passed"] = !::testing::Test::HasFailure();  // up to this row
   fs::create_directories(rows_dir());
   std::ofstream(rows_dir() / (name + ".json")) << row.dump(2) << "\n";
 }
 
-std::string fault_table(const fs::path& directory) {
+void reset_fault_table(const fs::path& directory) {
+  std::error_code error;
+  for (const auto& entry : fs::directory_iterator(directory, error)) {
+    if (entry.path().extension() == ".json") fs::remove(entry.path(), error);
+  }
+}
+
+FaultTable fault_table(const fs::path& directory) {
   std::vector<nlohmann::json> rows;
+  FaultTable result;
   std::error_code error;
   for (const auto& entry : fs::directory_iterator(directory, error)) {
     if (entry.path().extension() != ".json") continue;
     std::ifstream in(entry.path());
     try {
       rows.push_back(nlohmann::json::parse(in));
-    } catch (const nlohmann::json::exception&) {
+    } catch (const nlohmann::json::exception& e) {
+      ++result.failed;  // a row that does not parse is not a result
+      rows.push_back({{"case", entry.path().stem().string() + " (unreadable: " + e.what() + ")"}});
     }
   }
   std::sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.value("case", "") < b.value("case", ""); });
   std::ostringstream table;
   table << std::left << std::setw(34) << "case" << std::setw(6) << "cell" << std::right << std::setw(10) << "brake ms"
         << std::setw(11) << "travel mm" << std::setw(10) << "t_min N" << std::setw(10) << "t_max N" << std::setw(7)
-        << "slack" << std::setw(11) << "recovered" << "  cause\n";
+        << "slack" << std::setw(11) << "recovered" << std::setw(8) << "checks" << "  cause\n";
   for (const auto& row : rows) {
+    const bool passed = row.value("checks_passed", false);
+    if (!passed && row.contains("checks_passed")) ++result.failed;
     std::string cause = row.contains("causes") && !row["causes"].empty() ? row["causes"][0].get<std::string>() : "-";
     if (cause.size() > 70) cause = cause.substr(0, 67) + "...";
     const auto number = [&](const char* key, int precision) {
@@ -511,9 +524,13 @@ std::string fault_table(const fs::path& directory) {
           << std::setw(10) << number("brake_ms", 0) << std::setw(11) << number("travel_mm", 1) << std::setw(10)
           << number("tension_min_n", 0) << std::setw(10) << number("tension_max_n", 0) << std::setw(7)
           << (row.value("slack", false) ? "yes" : "no") << std::setw(11) << (row.value("recovered", false) ? "yes" : "no")
-          << "  " << cause << "\n";
+          << std::setw(8) << (passed ? "pass" : "FAIL") << "  " << cause << "\n";
   }
-  return table.str();
+  result.rows = rows.size();
+  table << result.rows << " rows, " << result.failed << " of cases that failed a check"
+        << (result.rows == 0 ? " (no case wrote a row)" : "") << "\n";
+  result.text = table.str();
+  return result;
 }
 
 }  // namespace cdpr::integration::faults

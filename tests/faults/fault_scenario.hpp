@@ -161,7 +161,16 @@ class FaultScenario {
 // "cause; cause; ..." of every cause seen after the fault (for failure messages).
 [[nodiscard]] std::string causes_text(const Reaction& reaction);
 
-// The table of every row in results/faults (the faults_table test).
-[[nodiscard]] std::string fault_table(const std::filesystem::path& directory);
+// The table of every row in results/faults (the faults_table test) and whether it is complete:
+// at least one row, and every row written by a case without a failed check up to its row.
+struct FaultTable {
+  std::string text;
+  std::size_t rows = 0;
+  std::size_t failed = 0;  // rows of cases that had failed a check when they wrote them
+  [[nodiscard]] bool ok() const { return rows > 0 && failed == 0; }
+};
+[[nodiscard]] FaultTable fault_table(const std::filesystem::path& directory);
+// Removes the rows of earlier runs (the faults_table_reset test, before the suite).
+void reset_fault_table(const std::filesystem::path& directory);
 
 }  // namespace cdpr::integration::faults

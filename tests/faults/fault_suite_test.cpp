@@ -467,8 +467,15 @@ TEST(Faults, StopComparisonImmediateVersusSoft) {
 
 int main(int argc, char** argv) {
   // `fault_tests --print-table DIR`: the table of every case's row (ctest faults_table).
+  // It fails when no case wrote a row or a case had failed a check when it wrote its row.
   if (argc == 3 && std::string(argv[1]) == "--print-table") {
-    std::cout << cdpr::integration::faults::fault_table(argv[2]);
+    const auto table = cdpr::integration::faults::fault_table(argv[2]);
+    std::cout << table.text;
+    return table.ok() ? 0 : 1;
+  }
+  // `fault_tests --reset-table DIR`: the rows of earlier runs removed (ctest faults_table_reset).
+  if (argc == 3 && std::string(argv[1]) == "--reset-table") {
+    cdpr::integration::faults::reset_fault_table(argv[2]);
     return 0;
   }
   ::testing::InitGoogleTest(&argc, argv);
