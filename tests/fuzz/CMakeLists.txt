@@ -7,7 +7,8 @@
 set(CDPR_FUZZ_SECONDS 20 CACHE STRING "Duration of the fuzz_gcode test with libFuzzer [s]")
 set(corpus ${CMAKE_CURRENT_SOURCE_DIR}/corpus/gcode)
 add_executable(fuzz_gcode gcode_fuzz.cpp)
-target_link_libraries(fuzz_gcode PRIVATE cdpr::core cdpr_test_support)
+# The interpreter's own library only (cdpr::core would build every kernel in the clang tree too).
+target_link_libraries(fuzz_gcode PRIVATE cdpr::core_trajectory cdpr_test_support)
 cdpr_target_warnings(fuzz_gcode)
 if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   target_compile_options(fuzz_gcode PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)

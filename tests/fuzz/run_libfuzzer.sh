@@ -12,7 +12,9 @@ tree="$binary_dir/clang"
 scratch="$binary_dir/corpus_scratch"
 mkdir -p "$scratch" "$binary_dir/artifacts"
 if [[ ! -f "$tree/build.ninja" ]]; then
+  # -O1 with line tables: what AddressSanitizer recommends, and file:line in a crash's stack.
   cmake -S "$source_dir" -B "$tree" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
     -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
     -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined" \
     -DBUILD_TESTING=ON -DCDPR_WERROR=OFF -DCDPR_ASSERTIONS=ON >"$binary_dir/clang-configure.log" 2>&1 ||

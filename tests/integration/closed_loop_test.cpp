@@ -345,8 +345,7 @@ TEST_P(ClosedLoopRomp, FollowsTheTestTrajectory) {
                                 .start_motors = "rigid",
                                 .extra = {"--empty-stands", "--lockstep-follow", pc3 ? "setpoint,payload" : "setpoint",
                                           "--lockstep-follow-timeout-ms", kPlayerFollowTimeoutMs}}));
-  group.start(env.service("control", {"--architecture", c.architecture, "--controller", c.controller}));
-  const auto ready = group.wait_ready({"sim", "control"}, kReadyTimeout);
+  auto ready = group.wait_ready({"sim"}, kReadyTimeout);
   ASSERT_TRUE(ready) << ready.message;
 
   const bool pc1 = std::string(c.architecture) == "PC1";
@@ -358,7 +357,20 @@ TEST_P(ClosedLoopRomp, FollowsTheTestTrajectory) {
   if (pc3) options.oracle_payload_platform = cell.platform;
   SetpointPlayer player(probe, program, options);
   const auto wall_start = std::chrono::steady_clock::now();
+  // The player answers the sim's first DriveState before cdpr-control starts: the sim holds at
+  // cycle 0 until control's first command, so control has a setpoint (and PC3 its payload) from its
+  // first cycle on. Started the other way round, the sim stepped on without the player for as many
+  // cycles as the player took to be discovered, with control holding no setpoint, and the player's
+  // late first setpoint made a start transient that depended on that timing (up to 2956 N).
   player.start();
+  for (const auto until = std::chrono::steady_clock::now() + 20s;
+       player.published() == 0 && std::chrono::steady_clock::now() < until;) {
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_GT(player.published(), 0U) << "the player published no setpoint for the sim's first DriveState";
+  group.start(env.service("control", {"--architecture", c.architecture, "--controller", c.controller}));
+  ready = group.wait_ready({"control"}, kReadyTimeout);
+  ASSERT_TRUE(ready) << ready.message;
   ASSERT_TRUE(recorder.record_while_playing(player, std::chrono::seconds(60 + static_cast<int>(c.seconds * 8))))
       << "published " << player.published() << " setpoints";
   ASSERT_TRUE(recorder.run_until(player, *player.motion_end_cycle(), 60s))

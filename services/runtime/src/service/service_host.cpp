@@ -1,5 +1,7 @@
 #include "cdpr/runtime/service/service_host.hpp"
 
+#include "cdpr/runtime/dds/dds_error.hpp"
+
 #include <sched.h>
 #include <sys/mman.h>
 #include <systemd/sd-daemon.h>
@@ -91,8 +93,14 @@ ServiceHost::ServiceHost(ServiceHostSettings settings)
       stop_guard_(participant_),
       status_writer_(publisher_, dds::qos_for(dds::TopicKind::service_status, settings_.rate_hz)) {
   if (settings_.publish_log) {
-    log_sink_ = std::make_shared<DdsLogSink>(publisher_, DdsLogSinkOptions{.name = settings_.name});
-    spdlog::default_logger()->sinks().push_back(log_sink_);
+    // The log lines on DDS are for viewers (Foxglove, recordings); a cell whose DDS Security
+    // permissions predate LogLine runs without them rather than not at all.
+    try {
+      log_sink_ = std::make_shared<DdsLogSink>(publisher_, DdsLogSinkOptions{.name = settings_.name});
+      spdlog::default_logger()->sinks().push_back(log_sink_);
+    } catch (const dds::DdsError& error) {
+      spdlog::warn("{}: log lines not published on DDS (LogLine): {}", settings_.name, error.what());
+    }
   }
   spdlog::info("{} {} starting: pid {}, DDS domain {}, partition \"{}\", {} Hz", settings_.name, settings_.version,
                ::getpid(), participant_.domain_id(), partition_, settings_.rate_hz);
