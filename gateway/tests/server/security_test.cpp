@@ -29,6 +29,13 @@ protected:
     return reply.set_cookie.substr(0, reply.set_cookie.find(';'));
   }
   [[nodiscard]] std::string own_origin() const { return "http://127.0.0.1:" + std::to_string(server_->port()); }
+  // A WebSocket opened as the page does: the session cookie and the gateway's own origin.
+  FoxgloveTestClient::ConnectResult connect_with_cookie(const std::string& cookie) {
+    FoxgloveTestClient::ConnectOptions options;
+    options.cookie = cookie;
+    options.origin = own_origin();
+    return FoxgloveTestClient::connect(server_->port(), options);
+  }
 
   [[nodiscard]] std::vector<nlohmann::json> audit_lines() const {
     std::vector<nlohmann::json> lines;
@@ -375,10 +382,7 @@ TEST_F(AuditTest, ACookieConnectionIsClosedWhenItsLoginSessionExpiresAndTheExpir
   start_server(options, SyntheticCellSource::Options{});
   const std::string cookie = login(operator_token_);
   const auto logged_in = std::chrono::steady_clock::now();
-  FoxgloveTestClient::ConnectOptions by_cookie;
-  by_cookie.cookie = cookie;
-  by_cookie.origin = own_origin();
-  auto olga = FoxgloveTestClient::connect(server_->port(), by_cookie);
+  auto olga = connect_with_cookie(cookie);
   ASSERT_TRUE(olga.client) << olga.error << " " << olga.http_status << " " << olga.body;
   auto max = connect(maintainer_token_); // a token connection (Foxglove Studio): no session lifetime
 
@@ -413,16 +417,9 @@ TEST_F(AuditTest, ACookieConnectionIsClosedWhenItsLoginSessionExpiresAndTheExpir
 
 TEST_F(AuditTest, LoggingOutClosesTheSessionsWebSocketAndNoOther) {
   const std::string cookie = login(operator_token_);
-  FoxgloveTestClient::ConnectOptions by_cookie;
-  by_cookie.cookie = cookie;
-  by_cookie.origin = own_origin();
-  auto olga = FoxgloveTestClient::connect(server_->port(), by_cookie);
+  auto olga = connect_with_cookie(cookie);
   ASSERT_TRUE(olga.client) << olga.error << " " << olga.http_status << " " << olga.body;
-  const std::string other_cookie = login(operator_token_);  // a second login of the same operator
-  FoxgloveTestClient::ConnectOptions by_other;
-  by_other.cookie = other_cookie;
-  by_other.origin = own_origin();
-  auto other = FoxgloveTestClient::connect(server_->port(), by_other);
+  auto other = connect_with_cookie(login(operator_token_));  // a second login of the same operator
   ASSERT_TRUE(other.client) << other.error;
   const auto advertise = other.client->read_op("advertise", 5s);
   ASSERT_TRUE(advertise);
